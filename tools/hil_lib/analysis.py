@@ -33,7 +33,7 @@ class Table:
             if header is None:
                 self.error = "empty"
                 return
-            if header != expected:
+            if expected is not None and list(header) != list(expected):
                 self.error = "unexpected header: %s" % ",".join(header)
             data = []
             for row in reader:
@@ -63,11 +63,15 @@ def read_json(path):
         return None
 
 
-def log_sha256(out_dir):
+def log_sha256(out_dir, bus_timestamps=True):
     """sha256 over the deterministic content of the logs, in this order:
     plant.csv as written; firmware.csv without its compute_ns column (the one column measured on
     the wall clock); bus.candump.log without its interface column (the bus name, private to each
-    run). A missing file contributes nothing."""
+    run). A missing file contributes nothing.
+
+    bus_timestamps=False leaves out the bus log's time stamps as well, keeping the frames and
+    their order: the transport-independent hash (log_sha256_frames) that a lockstep run has on
+    any bus, the user-space bus with its virtual clock as much as SocketCAN on the wall clock."""
     h = hashlib.sha256()
     p = os.path.join(out_dir, "plant.csv")
     if os.path.exists(p):
@@ -94,7 +98,12 @@ def log_sha256(out_dir):
         with open(p, "rb") as f:
             for line in f:
                 parts = line.split(b" ", 2)
-                h.update(parts[0] + b" " + parts[2] if len(parts) == 3 else line)
+                if len(parts) != 3:
+                    h.update(line)
+                elif bus_timestamps:
+                    h.update(parts[0] + b" " + parts[2])
+                else:
+                    h.update(parts[2])
     return h.hexdigest()
 
 

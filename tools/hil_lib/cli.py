@@ -12,7 +12,7 @@ import shutil
 import subprocess
 import sys
 
-from hil_lib import analysis, config, supervise
+from hil_lib import analysis, config, scenarios, supervise
 from hil_lib.config import UsageError
 
 RUN_FILES = ("summary.json", "summary.txt", "firmware.csv", "plant.csv", "bus.candump.log",
@@ -68,6 +68,12 @@ def _parser():
 def main(argv):
     p = _parser()
     args = p.parse_args(argv)
+    try:
+        scenarios.load()
+    except (ImportError, RuntimeError, SyntaxError) as e:
+        print("hil: the scenario modules (tools/hil_lib/scenarios) do not load: %s" % e,
+              file=sys.stderr)
+        return 3
     try:
         if args.command == "run":
             return cmd_run(args)
@@ -138,8 +144,8 @@ def cmd_list(args):
     bins = binaries(bin_dir, targets)
     print("scenarios (tools/hil run SCENARIO):")
     for s in config.SCENARIOS.values():
-        print("  %-12s %s" % (s.name, s.description))
-        print("  %-12s default mode %s, duration %g s, controllers %s; processes %s + %s" % (
+        print("  %-22s %s" % (s.name, s.description))
+        print("  %-22s default mode %s, duration %g s, controllers %s; processes %s + %s" % (
             "", s.default_mode, s.default_duration_s, ", ".join(c.name for c in s.controllers),
             s.plant, s.firmware))
     print("\ncontrollers (--controller NAME):")
@@ -148,7 +154,7 @@ def cmd_list(args):
         for c in s.controllers:
             if c.name not in seen:
                 seen.add(c.name)
-                print("  %-12s %s" % (c.name, c.description))
+                print("  %-22s %s" % (c.name, c.description))
     print("\nmodes (--mode): lockstep (the plant is the time master and produces SYNC; virtual "
           "bus time, reproducible logs)\n                realtime (the firmware produces SYNC on "
           "CLOCK_MONOTONIC every period)")
@@ -162,7 +168,8 @@ def cmd_list(args):
     print("  auto                        socketcan:vcan0 when it is up, otherwise the default")
     print("\nparameters (--set KEY=VALUE; unit, range):")
     for target in targets:
-        owner = "plant" if target == "arm2-plant" or "plant" in target else "firmware"
+        owner = "plant" if any(s.plant == target for s in config.SCENARIOS.values()) \
+            else "firmware"
         params = config.list_params(bins[target], owner)
         print("  %s (%s):" % (target, ", ".join(sorted({k.key.split(".")[0] + ".*"
                                                          for k in params}))))
@@ -231,7 +238,9 @@ def cmd_run(args):
         raise UsageError("--seed takes a number >= 0")
     if (args.kill is None) != (args.kill_at is None):
         raise UsageError("--kill and --kill-at go together")
-    sets = config.split_sets(args.sets)
+    # the scenario's own values first, the user's --set values win for the same key
+    sets = config.split_sets(list(scenario.sets))
+    sets.update(config.split_sets(args.sets))
     bus_vals = config.bus_values(sets)
     run_id = str(os.getpid())
     bus = config.make_bus(args.bus, mode, bus_vals, run_id)
@@ -380,8 +389,8 @@ def summarize(args, scenario, controller, mode, duration, bus, period_s, run_cyc
               bins, sets, values):
     fws = analysis.read_json(os.path.join(out, "firmware.stats.json"))
     pls = analysis.read_json(os.path.join(out, "plant.stats.json"))
-    fw = analysis.Table(os.path.join(out, "firmware.csv"), analysis.FIRMWARE_COLUMNS)
-    plant = analysis.Table(os.path.join(out, "plant.csv"), analysis.PLANT_COLUMNS)
+    fw = analysis.Table(os.path.join(out, "firmware.csv"), scenario.firmware_columns)
+    plant = analysis.Table(os.path.join(out, "plant.csv"), scenario.plant_columns)
     children = oc.children
     faults = list(oc.notes)
     if oc.injected:
@@ -426,7 +435,16 @@ def summarize(args, scenario, controller, mode, duration, bus, period_s, run_cyc
         compute = analysis.percentiles_us(fw["compute_ns"])
     load = analysis.bus_load(bins["candecode"], os.path.join(out, "bus.candump.log"), period_s,
                              bus.bitrate, bus.data_bitrate)
-    metrics = analysis.arm2_track_metrics(fw, plant, pls, scenario.settle_s)
+    data = config.RunData(scenario=scenario, controller=controller, out_dir=out, fw=fw,
+                          plant=plant, fw_stats=fws, plant_stats=pls, values=values,
+                          period_s=period_s,
+                          budget_us=fws.get("budget_us", values.get("runtime.budget_us")))
+    metrics = {}
+    if scenario.metrics is not None:
+        try:
+            metrics = scenario.metrics(data)
+        except Exception as e:  # a metrics problem must not hide the run's result
+            metrics = {"note": "metrics failed: %s: %s" % (type(e).__name__, e)}
 
     status = "ok" if not faults else "fault: " + faults[0]
     summary = {
@@ -470,6 +488,7 @@ def summarize(args, scenario, controller, mode, duration, bus, period_s, run_cyc
                                           "commands_rejected", "missed_command_cycles",
                                           "energy_J_final")},
         "log_sha256": analysis.log_sha256(out),
+        "log_sha256_frames": analysis.log_sha256(out, bus_timestamps=False),
         "metrics": metrics,
         "parameters": dict(sets),
         "fault_injection": oc.injected,
@@ -479,12 +498,10 @@ def summarize(args, scenario, controller, mode, duration, bus, period_s, run_cyc
         "files": [],
         "plots": [],
     }
-    if not args.no_plots and (fw.rows or plant.rows):
+    if not args.no_plots and scenario.plots is not None and (fw.rows or plant.rows):
         try:
-            from hil_lib import plots
             title = "%s (%s, %s)" % (scenario.name, controller.name, mode)
-            summary["plots"] = [os.path.relpath(p, out) for p in plots.arm2_plots(
-                out, fw, plant, scenario.settle_s, summary["budget_us"], title)]
+            summary["plots"] = [os.path.relpath(p, out) for p in scenario.plots(data, title)]
         except Exception as e:  # a plot problem must not hide the run's result
             summary["plots_error"] = "%s: %s" % (type(e).__name__, e)
     summary["files"] = sorted(f for f in os.listdir(out) if not f.startswith(".") and
@@ -533,17 +550,14 @@ def summary_text(s, rel_out):
         " / %d bit/s data" % b["data_bitrate"] if b["data_bitrate"] else "",
         "on" if b["timing_model"] else "off",
         "-" if b["load_max"] is None else "%.1f %%" % (100 * b["load_max"])))
-    if m.get("evaluated_cycles"):
-        er, em, tr = m["tracking_error_rms_rad"], m["tracking_error_max_rad"], m["torque_rms_Nm"]
-        lines.append("tracking error after %g s of RUN [mrad]: rms %s / %s (joint 1 / 2), "
-                     "overall %s; max %s / %s, overall %s" % (
-                         m["settle_s"], _g(1e3 * er["joint1"]), _g(1e3 * er["joint2"]),
-                         _g(1e3 * er["overall"]), _g(1e3 * em["joint1"]),
-                         _g(1e3 * em["joint2"]), _g(1e3 * em["overall"])))
-        lines.append("torque rms [N m]: %s / %s;  final energy %s J" % (
-            _g(tr["joint1"]), _g(tr["joint2"]), _g(m.get("energy_J_final"), "%.4g")))
-    elif m.get("note"):
+    scenario = config.SCENARIOS.get(s["scenario"])
+    if m.get("note") and not (scenario and scenario.metrics_text):
         lines.append("metrics: %s" % m["note"])
+    elif scenario is not None and scenario.metrics_text is not None:
+        try:
+            lines.extend(scenario.metrics_text(m))
+        except Exception as e:  # the summary must still be written
+            lines.append("metrics: (no text: %s: %s)" % (type(e).__name__, e))
     lines.append("log_sha256 %s" % s["log_sha256"])
     plots = ", ".join(os.path.basename(x) for x in s["plots"]) or "none"
     lines.append("run folder %s/ (summary.json, logs, bus.candump.log); plots in %s/plots/: %s" % (

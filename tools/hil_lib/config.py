@@ -265,11 +265,9 @@ def make_bus(uri, mode, bus_vals, run_id):
 
 
 # ---------------------------------------------------------------------------------------------
-# Binaries of the build tree
+# Binaries of the build tree (the robots' modules in hil_lib/scenarios add theirs)
 
 TARGETS = {
-    "arm2-plant": "plant_sim/arm2_plant/arm2-plant",
-    "arm2-firmware": "firmware/apps/arm2/arm2-firmware",
     "canlog": "tools/canlog/canlog",
     "candecode": "tools/candecode/candecode",
 }
@@ -289,13 +287,29 @@ def find_binary(bin_dir, target):
 
 
 # ---------------------------------------------------------------------------------------------
-# Scenarios and controllers
+# Scenarios and controllers. Each robot describes its scenarios in a module of hil_lib/scenarios
+# (see its __init__.py); hil_lib.scenarios.load() fills SCENARIOS and TARGETS from them.
 
 @dataclasses.dataclass(frozen=True)
 class Controller:
     name: str
     description: str
     firmware_sets: tuple = ()  # extra --set values that select this law in the firmware
+
+
+@dataclasses.dataclass
+class RunData:
+    """What a scenario's metrics and plots get: the logs and the parameter values of one run."""
+    scenario: "Scenario"
+    controller: Controller
+    out_dir: str
+    fw: object              # analysis.Table of firmware.csv
+    plant: object           # analysis.Table of plant.csv
+    fw_stats: dict          # firmware.stats.json ({} when missing)
+    plant_stats: dict       # plant.stats.json ({} when missing)
+    values: dict            # every parameter value of the run (defaults and --set), by key
+    period_s: float
+    budget_us: float
 
 
 @dataclasses.dataclass(frozen=True)
@@ -308,24 +322,19 @@ class Scenario:
     default_duration_s: float
     controllers: tuple
     settle_s: float          # metrics: time after the start of RUN that is left out
+    # The scenario's own parameter values ("KEY=VALUE", any group): applied before the user's
+    # --set values, which win for the same key.
+    sets: tuple = ()
+    # Expected CSV headers (tuples of column names); None: whatever the process writes.
+    firmware_columns: tuple = None
+    plant_columns: tuple = None
+    # metrics(RunData) -> dict (summary.json "metrics"); metrics_text(dict) -> list of lines of
+    # summary.txt; plots(RunData, title) -> list of PNG paths written below out_dir/plots.
+    metrics: object = None
+    metrics_text: object = None
+    plots: object = None
 
 
-PD_GRAVITY = Controller(
-    "pd-gravity",
-    "joint-space PD with gravity compensation from the firmware's nominal model (controller.*)")
-
-SCENARIOS = {
-    "arm2-track": Scenario(
-        name="arm2-track",
-        description="vertical 2-link arm (seed 000 parameters, Stribeck friction) starting at rest "
-                    "hanging down, tracking a smooth periodic joint reference (task.*)",
-        plant="arm2-plant",
-        firmware="arm2-firmware",
-        default_mode="lockstep",
-        default_duration_s=5.0,
-        controllers=(PD_GRAVITY,),
-        settle_s=0.5,
-    ),
-}
+SCENARIOS = {}
 
 MODES = ("lockstep", "realtime")
