@@ -1,0 +1,5 @@
+# The hexapod plant (seed 003): its own mechanics library (nothing from firmware/models or
+# firmware/control) and the plant process hexapod-plant. See GEOMETRY.md.
+add_library(hexapod_mechanics STATIC src/mechanics.cpp)
+target_include_directories(hexapod_mechanics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(hexapod_mechanics PUBLIC Eigen3::Eigen PRIVATE mc_warnings)
