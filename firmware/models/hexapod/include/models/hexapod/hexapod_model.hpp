@@ -1,0 +1,153 @@
+// The firmware's model of the seed 003 hexapod (a PaLiDA-like 6-6 Stewart platform with linear
+// direct drives): inverse kinematics, the Jacobian, and the actuator-space dynamics in
+// linear-in-parameters form A(x, v, a) p (seed 003 (10)) with the friction regressor A_f
+// ((33)-(34)), both meant to be evaluated on the desired motion only (11).
+//
+// Frames (the hexapod contract): base frame B, z up, gravity -9.81 m/s^2 along z; platform frame
+// P at the centre of the platform joints. Pose x = (position o of P in B, rotation R of P in B);
+// twist v = (do/dt, omega), both in B; acceleration a = dv/dt (not the Euler-rate derivative).
+// Strut j runs from the base joint b_j (universal, axes alpha and beta) to the platform joint
+// p_j = o + R pP_j (spherical). Actuator coordinate q_a,j = |p_j - b_j|, force Q_a,j along the
+// unit vector u_j (positive extends).
+//
+// Jacobian. The paper's J = dv/dq_a. The model forms its inverse, the strut-velocity map
+//   qdot_a = K v,  K row j = [u_j^T, (r_j x u_j)^T],  r_j = R pP_j,
+// and never inverts it explicitly: J^T w = K^-T w is an LU solve with K^T (fixed size).
+// Actuator accelerations: qddot_a,j = u_j . l''_j + (|l'_j|^2 - (u_j . l'_j)^2) / q_a,j with
+// l'_j = do/dt + omega x r_j and l''_j = a_o + alpha x r_j + omega x (omega x r_j).
+//
+// Rigid-body parameters (10): the simplification. The platform has the 10 standard inertial
+// parameters p = [m, m c_x, m c_y, m c_z, I_xx, I_xy, I_xz, I_yy, I_yz, I_zz] (first moment in P,
+// inertia about P's origin, in P). Each slider is lumped as a point mass at its platform joint
+// (a point fixed in P, so it only adds to the platform's 10 parameters), each stator as a point
+// mass at its base joint (fixed: no dynamics), and the strut inertias are neglected. For a machine
+// with exactly such struts the model is exact; the contract's real struts (stator centre 0.10 m
+// from the base joint, slider centre 0.12 m short of the platform joint, with inertia) differ, and
+// that difference is measured in tests/hexapod (not hidden).
+//   wrench at o (force, moment, in B) needed for the motion:
+//     F = m (a_o - g) + ([alpha]x + [omega]x^2) R h
+//     N = R (I_P alpha_P + omega_P x I_P omega_P) + (R h) x (a_o - g),  h = m c_P,
+//   (omega_P = R^T omega, alpha_P = R^T alpha), linear in p: w = W(x, v, a) p; the actuator forces
+//   follow from the power balance Q^T qdot_a = w^T v: K^T Q = w, so A(x, v, a) = K^-T W.
+//
+// Friction parameters (14), Table 1 order: p_f = [f1_alpha, f1_beta, f1_1..f1_6, f2_1..f2_6].
+//   (33): every joint i: Q_f,i = f1_i sgn(qdot_i) + f2_i qdot_i (the passive joints dry only);
+//   (34): F_a = (d qdot / d qdot_a)^T Q_f = A_f p_f. Passive joint rates from the strut kinematics:
+//   with the alpha axis a_j = (-sin b_j, cos b_j, 0) and the beta axis e_b = (u x a)/|u x a|
+//   (perpendicular to alpha and to the strut), the strut turns with omega_s = alphadot a +
+//   betadot e_b and du/dt = omega_s x u = (1 - u u^T) l' / q, which gives
+//     alphadot_j = -((u_j x a_j) . l'_j) / (q_j |u_j x a_j|^2),  betadot_j = ((e_b x u_j) . l'_j) /
+//     q_j.
+//   Both are linear in the twist (rows g_alpha,j, g_beta,j); their map to the actuators is J^T g.
+//   The sign convention of alpha and beta does not matter: sgn(qdot_i) (d qdot_i / d qdot_a) is
+//   the same for either sign. sgn(0) = 0.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <array>
+#include <cstddef>
+
+namespace models::hexapod {
+
+inline constexpr int kStruts = 6;
+inline constexpr int kRigidParams = 10;
+inline constexpr int kFrictionParams = 14;
+inline constexpr double kGravity = 9.81;
+
+using Vec3 = Eigen::Vector3d;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+using Mat3 = Eigen::Matrix3d;
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+using RigidParams = Eigen::Matrix<double, kRigidParams, 1>;
+using FrictionParams = Eigen::Matrix<double, kFrictionParams, 1>;
+using RigidRegressor = Eigen::Matrix<double, 6, kRigidParams>;
+using FrictionRegressor = Eigen::Matrix<double, 6, kFrictionParams>;
+
+/// Geometry (contract defaults).
+struct Geometry {
+  double r_b = 0.30;     ///< base joint circle radius [m]
+  double r_p = 0.12;     ///< platform joint circle radius [m]
+  double z_home = 0.45;  ///< home height of P's origin [m]
+  std::array<double, kStruts> b_angle_deg = {-12, 12, 108, 132, 228, 252};
+  std::array<double, kStruts> p_angle_deg = {-48, 48, 72, 168, 192, 288};
+};
+
+/// Mass model (contract defaults); the firmware uses the platform and the slider masses.
+struct MassModel {
+  double m_p = 4.0;     ///< platform mass [kg]
+  double com_px = 0.0;  ///< platform centre of mass in P [m]
+  double com_py = 0.0;
+  double com_pz = -0.02;
+  double ixx_p = 0.04;  ///< platform inertia about its centre of mass, in P
+  double iyy_p = 0.04;
+  double izz_p = 0.07;
+  double m_slider = 0.8;  ///< slider mass, lumped at the platform joint [kg]
+};
+
+/// Friction (Table 1: the identified estimate p_f_hat).
+struct FrictionModel {
+  double f1_alpha = 0.654;  ///< dry friction of every alpha joint [N m]
+  double f1_beta = 0.675;   ///< dry friction of every beta joint [N m]
+  std::array<double, kStruts> f1 = {8.148, 5.288, 16.574, 7.743, 6.295, 9.525};     ///< [N]
+  std::array<double, kStruts> f2 = {18.774, 16.092, 4.428, 17.444, 17.915, 3.454};  ///< [N s/m]
+};
+
+/// Joint positions: base joints b_j in B, platform joints pP_j in P, alpha axes in B.
+struct Kinematics {
+  std::array<Vec3, kStruts> b;
+  std::array<Vec3, kStruts> pp;
+  std::array<Vec3, kStruts> alpha_axis;
+};
+
+struct Pose {
+  Vec3 o = Vec3::Zero();
+  Mat3 r = Mat3::Identity();
+};
+
+/// A motion sample: pose, twist (do/dt, omega) and its time derivative, all in B.
+struct Motion {
+  Pose x;
+  Vec6 v = Vec6::Zero();
+  Vec6 a = Vec6::Zero();
+};
+
+/// Everything the laws need from one model evaluation (preallocated by the caller).
+struct Evaluation {
+  Vec6 q = Vec6::Zero();                      ///< strut lengths [m]
+  Vec6 qd = Vec6::Zero();                     ///< strut velocities K v [m/s]
+  Vec6 qdd = Vec6::Zero();                    ///< strut accelerations [m/s^2]
+  std::array<Vec3, kStruts> u{};              ///< strut unit vectors
+  std::array<Vec3, kStruts> r{};              ///< R pP_j
+  Mat6 k = Mat6::Zero();                      ///< qdot_a = K v (the inverse of the paper's J)
+  RigidRegressor a = RigidRegressor::Zero();  ///< A(x, v, a) of (10)
+  FrictionRegressor af = FrictionRegressor::Zero();  ///< A_f(x, v, a) of (34)
+  Vec6 alpha_rate = Vec6::Zero();                    ///< passive joint rates alphadot_j [rad/s]
+  Vec6 beta_rate = Vec6::Zero();                     ///< betadot_j [rad/s]
+  bool valid = false;  ///< false when K is (near) singular or a strut is degenerate
+};
+
+[[nodiscard]] Kinematics make_kinematics(const Geometry& g);
+/// Rotation Rz(yaw) Ry(pitch) Rx(roll).
+[[nodiscard]] Mat3 rotation_zyx(double yaw, double pitch, double roll);
+/// The 10 rigid-body parameters of the documented simplification.
+[[nodiscard]] RigidParams rigid_parameters(const MassModel& m, const Kinematics& k);
+/// Table 1 order: f1_alpha, f1_beta, f1_1..6, f2_1..6.
+[[nodiscard]] FrictionParams friction_parameters(const FrictionModel& f);
+
+/// Strut lengths, unit vectors and r_j of a pose (inverse kinematics).
+void inverse_kinematics(const Kinematics& k, const Pose& x, Vec6& q, std::array<Vec3, kStruts>& u,
+                        std::array<Vec3, kStruts>& r);
+/// Strut velocity map K (qdot_a = K v) from unit vectors and r_j.
+void strut_velocity_map(const std::array<Vec3, kStruts>& u, const std::array<Vec3, kStruts>& r,
+                        Mat6& k);
+
+/// Full evaluation on one motion sample: IK, K, actuator velocities and accelerations, the rigid
+/// regressor A (6 x 10) and the friction regressor A_f (6 x 14). No allocation.
+void evaluate(const Kinematics& k, const Motion& m, Evaluation& out);
+
+/// Rigid-body wrench regressor W (6 x 10) at P's origin (force, moment in B): w = W p.
+void wrench_regressor(const Motion& m, RigidRegressor& w);
+
+}  // namespace models::hexapod
