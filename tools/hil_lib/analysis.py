@@ -11,6 +11,14 @@ import numpy as np
 
 FIRMWARE_COLUMNS = ("cycle,t_s,phase,q1_meas,q2_meas,qd1_meas,qd2_meas,q1_ref,q2_ref,qd1_ref,"
                     "qd2_ref,tau1_cmd,tau2_cmd,statusword1,statusword2,compute_ns").split(",")
+# arm2-firmware with a contour law (controller.law 1-3): the telemetry of
+# firmware/control/contour/include/control/contour/contour_telemetry.hpp in place of the four
+# reference columns
+FIRMWARE_CONTOUR_COLUMNS = ("cycle,t_s,phase,q1_meas,q2_meas,qd1_meas,qd2_meas,xd_m,yd_m,xa_m,ya_m,"
+                            "eps_n,eps_t,eps_ind,xi_hat,z2,rho,z1,w,tau_eps_n,tau_eps_t,q1_ref,"
+                            "q2_ref,ci_saturated,ci_saturated_cycles,effort_limited,"
+                            "jacobian_clamped,tau1_cmd,tau2_cmd,statusword1,statusword2,"
+                            "compute_ns").split(",")
 PLANT_COLUMNS = ("cycle,t_s,q1,q2,qd1,qd2,tau1_applied,tau2_applied,tau1_actual,tau2_actual,"
                  "x_ee,y_ee,state1,state2").split(",")
 PHASE_RUN = 1

@@ -83,23 +83,15 @@ def arm2_plots(out_dir, fw, plant, settle_s, budget_us, title):
     ax.legend(loc="upper right", fontsize=8)
     written.append(_save(fig, pdir, "tracking_error.png"))
 
-    # joint torques: command (firmware) and what the arm got (plant, after the torque response)
-    fig, axes = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
-    for j, ax in enumerate(axes, start=1):
-        _shade_run(ax, fw, settle_s)
-        if fw.rows:
-            ax.plot(fw["t_s"], fw["tau%d_cmd" % j], lw=1.0, label="tau%d command" % j)
-        if plant.rows:
-            ax.plot(plant["t_s"], plant["tau%d_actual" % j], lw=1.0, ls="--",
-                    label="tau%d actual (plant)" % j)
-        ax.set_ylabel("tau%d [N m]" % j)
-        ax.grid(True, lw=0.3)
-        ax.legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("t [s]")
-    axes[0].set_title(title + ": joint torques")
-    written.append(_save(fig, pdir, "joint_torques.png"))
+    written.append(_torque_plot(pdir, fw, plant, settle_s, title))
 
-    # compute time per cycle: over time and as a histogram, against the budget
+    written.append(_compute_time_plot(pdir, fw, budget_us, title))
+    return written
+
+
+def _compute_time_plot(pdir, fw, budget_us, title):
+    """compute_time.png: the firmware's compute time per cycle, over time and as a histogram,
+    against the budget."""
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4), gridspec_kw={"width_ratios": [3, 2]})
     if fw.rows and fw.has("compute_ns"):
         us = fw["compute_ns"] / 1000.0
@@ -115,7 +107,126 @@ def arm2_plots(out_dir, fw, plant, settle_s, budget_us, title):
     a2.set_xlabel("compute time [us]")
     a2.set_ylabel("cycles")
     a1.set_title(title + ": compute time per cycle")
-    written.append(_save(fig, pdir, "compute_time.png"))
+    return _save(fig, pdir, "compute_time.png")
+
+
+def _torque_plot(pdir, fw, plant, settle_s, title):
+    """joint_torques.png: commanded torque (firmware) and what the arm got (plant, after the
+    drive's torque response)."""
+    fig, axes = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
+    for j, ax in enumerate(axes, start=1):
+        _shade_run(ax, fw, settle_s)
+        if fw.rows:
+            ax.plot(fw["t_s"], fw["tau%d_cmd" % j], lw=1.0, label="tau%d command" % j)
+        if plant.rows:
+            ax.plot(plant["t_s"], plant["tau%d_actual" % j], lw=1.0, ls="--",
+                    label="tau%d actual (plant)" % j)
+        ax.set_ylabel("tau%d [N m]" % j)
+        ax.grid(True, lw=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    axes[0].set_title(title + ": joint torques")
+    return _save(fig, pdir, "joint_torques.png")
+
+
+def arm2_contour_plots(out_dir, fw, plant, settle_s, budget_us, title, curve, distance, command,
+                       period_s):
+    """Seed 000 contour runs: contour_path.png (the plant's end-effector path against the desired
+    contour in the plane), contour_errors.png (tracking error, true contour error and the
+    contour index over time), joint_torques.png, switching_gain.png (xi_hat and the sliding
+    variable z2 against its boundary layer), compute_time.png.
+
+    curve: (x, y) arrays of the whole desired contour; distance(x, y): the true contour error;
+    command(t): P_d at RUN time t."""
+    pdir = os.path.join(out_dir, "plots")
+    os.makedirs(pdir, exist_ok=True)
+    written = []
+    fi, pi = _joined(fw, plant)
+    have = len(fi) and fw.has("phase", "xd_m", "eps_ind", "xi_hat", "z2", "rho")
+    run = fw["phase"][fi] == PHASE_RUN if have else np.zeros(0, dtype=bool)
+    have = have and run.any()
+    if have:
+        fr, pr = fi[run], pi[run]
+        c0 = fw["cycle"][fr][0]
+        t = (fw["cycle"][fr] - c0) * period_s  # RUN time
+        x, y = plant["x_ee"][pr], plant["y_ee"][pr]
+        after = t >= settle_s - 1e-9
+
+    # path in the plane
+    fig, ax = plt.subplots(figsize=(7, 7))
+    ax.plot(curve[0], curve[1], color="0.5", lw=2.5, alpha=0.5, label="desired contour")
+    if have:
+        ax.plot(x[~after], y[~after], lw=0.9, color="tab:orange",
+                label="end effector, first %g s" % settle_s)
+        ax.plot(x[after], y[after], lw=0.9, color="tab:blue", label="end effector (plant)")
+        xd, yd = command(t)
+        step = max(1, int(round(0.1 / period_s)))
+        sel = np.arange(0, len(t), step)
+        ax.plot(xd[sel], yd[sel], "o", ms=4, mfc="none", color="tab:red",
+                label="command P_d every 0.1 s")
+        ax.plot(x[sel], y[sel], ".", ms=4, color="tab:blue")
+        for k in sel:
+            ax.plot([x[k], xd[k]], [y[k], yd[k]], color="tab:red", lw=0.4, alpha=0.6)
+        ax.plot(x[0], y[0], "k^", ms=7, label="start")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, lw=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(title + ": path against the contour")
+    written.append(_save(fig, pdir, "contour_path.png"))
+
+    # tracking and contour error over time
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
+    if have:
+        xd, yd = command(t)
+        te = np.hypot(xd - x, yd - y)
+        ce = distance(x, y)
+        a1.semilogy(t, np.maximum(1e3 * te, 1e-6), lw=1.0, label="tracking error |P_d - P_a|")
+        a1.semilogy(t, np.maximum(1e3 * ce, 1e-6), lw=1.0,
+                    label="contour error (distance to the contour)")
+        a1.axvline(settle_s, color="0.6", lw=0.8, ls="--", label="end of settling")
+        a2.plot(t, fw["eps_ind"][fr], lw=1.0, label="contour index eps_Ind (14)")
+        a2.plot(t, fw["eps_n"][fr], lw=0.8, alpha=0.7, label="normal error eps_n")
+        a2.plot(t, fw["eps_t"][fr], lw=0.8, alpha=0.7, label="tangential error eps_t")
+        if after.any():
+            lim = 1.5 * max(np.abs(fw["eps_ind"][fr][after]).max(),
+                            np.abs(fw["eps_n"][fr][after]).max(), 1e-6)
+            a2.set_ylim(-lim, max(lim, 1.1 * np.abs(fw["eps_t"][fr][after]).max()))
+        a2.axvline(settle_s, color="0.6", lw=0.8, ls="--")
+    a1.set_ylabel("error [mm]")
+    a1.grid(True, which="both", lw=0.3)
+    a1.legend(loc="upper right", fontsize=8)
+    a1.set_title(title + ": tracking and contour error (plant end effector)")
+    a2.set_ylabel("VCS error [-]")
+    a2.set_xlabel("t since start of RUN [s]")
+    a2.grid(True, lw=0.3)
+    a2.legend(loc="upper right", fontsize=8)
+    written.append(_save(fig, pdir, "contour_errors.png"))
+
+    written.append(_torque_plot(pdir, fw, plant, settle_s, title))
+
+    # switching gain adaptation (31)-(32)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
+    if have:
+        a1.plot(t, fw["xi_hat"][fr], lw=1.2, label="xi_hat (31)")
+        a1.set_ylabel("switching gain [1/s^2]")
+        a2.plot(t, fw["z2"][fr], lw=0.6, label="sliding variable z2 (27)")
+        a2.plot(t, fw["rho"][fr], color="r", lw=0.8, ls="--", label="boundary layer +-rho_eff")
+        a2.plot(t, -fw["rho"][fr], color="r", lw=0.8, ls="--")
+        if after.any():
+            lim = 3.0 * max(np.abs(fw["rho"][fr][after]).max(), 1e-9)
+            a2.set_ylim(-lim, lim)
+    a1.grid(True, lw=0.3)
+    a1.legend(loc="lower right", fontsize=8)
+    a1.set_title(title + ": switching gain adaptation")
+    a2.set_xlabel("t since start of RUN [s]")
+    a2.set_ylabel("z2 [1/s]")
+    a2.grid(True, lw=0.3)
+    a2.legend(loc="upper right", fontsize=8)
+    written.append(_save(fig, pdir, "switching_gain.png"))
+
+    written.append(_compute_time_plot(pdir, fw, budget_us, title))
     return written
 
 
