@@ -4,3 +4,16 @@ mc_add_gtest(NAME hexapod_model_test
   SOURCES model_test.cpp
   LIBS fw_hexapod_model
   LABELS unit hexapod)
+
+mc_add_gtest(NAME hexapod_trajectory_test
+  SOURCES trajectory_test.cpp
+  LIBS fw_hexapod_control
+  LABELS unit hexapod)
+
+# The agreement with the plant's independent inverse dynamics (plant_sim/hexapod_plant).
+if(TARGET hexapod_mechanics)
+  mc_add_gtest(NAME hexapod_plant_agreement_test
+    SOURCES plant_agreement_test.cpp
+    LIBS fw_hexapod_control hexapod_mechanics
+    LABELS unit hexapod)
+endif()
