@@ -1,0 +1,24 @@
+# Seed 002: CPG, extremum seeking, disturbance observer and the impedance laws
+# (firmware/control/impedance). The closed loops use the plant's mechanics (plant_sim/mechanics)
+# as the true arm.
+mc_add_gtest(NAME impedance_core_test
+  SOURCES cpg_test.cpp es_test.cpp observer_test.cpp law_test.cpp
+  LIBS fw_impedance plant_mechanics
+  LABELS unit impedance)
+
+# Separate binary: it replaces the global allocation functions to count heap use.
+mc_add_gtest(NAME impedance_alloc_test
+  SOURCES alloc_test.cpp
+  LIBS fw_impedance
+  LABELS unit impedance)
+
+# One control step of each law (Google Benchmark; figures only, never fails on a slow machine).
+find_package(benchmark REQUIRED)
+add_executable(bench_impedance bench_impedance.cpp)
+target_link_libraries(bench_impedance PRIVATE fw_impedance benchmark::benchmark mc_warnings)
+add_test(NAME bench.impedance
+  COMMAND bench_impedance --benchmark_min_time=0.05 --benchmark_repetitions=5
+          --benchmark_report_aggregates_only=true
+          --benchmark_out=${CMAKE_CURRENT_BINARY_DIR}/bench_impedance.json
+          --benchmark_out_format=json)
+set_tests_properties(bench.impedance PROPERTIES LABELS bench TIMEOUT 300)
