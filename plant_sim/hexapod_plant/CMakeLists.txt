@@ -3,3 +3,7 @@
 add_library(hexapod_mechanics STATIC src/mechanics.cpp)
 target_include_directories(hexapod_mechanics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hexapod_mechanics PUBLIC Eigen3::Eigen PRIVATE mc_warnings)
+
+# hexapod-plant: the six drives and the mechanics as one process on the bus.
+add_executable(hexapod-plant src/plant_main.cpp src/plant.cpp)
+target_link_libraries(hexapod-plant PRIVATE hexapod_mechanics plant_drives hal_linux mc_warnings)

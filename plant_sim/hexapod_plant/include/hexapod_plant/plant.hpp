@@ -1,0 +1,81 @@
+// The hexapod plant process (seed 003): six drives (CANopen nodes 1..6, CiA 402 cyclic
+// synchronous torque mode with the "torque" fields carrying strut force [N] and the positions
+// strut length [m]) and the mechanics of the 6-UPS hexapod (mechanics.hpp, GEOMETRY.md) on one
+// bus, in lockstep (the plant is the time master and SYNC producer) or in real time (the firmware
+// is the SYNC producer). The cycle, the lockstep waiting, the time base and the end of the run are
+// those of plant_sim/arm2_plant (see arm2_plant.hpp there, the same structure):
+//
+// Cycle k (both modes), at time t_k:
+//   1. the mechanics have been integrated up to t_k with the forces latched at t_k-1;
+//   2. latch(): the command accepted since the previous latch becomes the force setpoint for
+//      [t_k, t_k+1) (saturated to drive.effort_limit), watchdog, state machine;
+//   3. sample: Hall-sensor reading of every strut length (true length + seeded Gaussian noise,
+//      quantised), velocity = difference quotient of the readings (the drive has no velocity
+//      sensor), actual force; one ground-truth row;
+//   4. SYNC (lockstep only) and the feedback frames;
+//   5. lockstep: wait for the commands; then integrate [t_k, t_k+1) (RK4, plant.dt).
+//      real time: wait for the next SYNC; integrate the measured interval, then continue at 2.
+// A strut outside its stroke [plant.stroke_min, plant.stroke_max] (or a non-finite state) is a
+// fault: every drive faults (torque off, EMCY), the mechanics are frozen and the run ends.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "hal/log.hpp"
+#include "hal_linux/bus_factory.hpp"
+#include "hexapod_plant/mechanics.hpp"
+
+namespace hexapod_plant {
+
+struct Config {
+  bool lockstep = true;
+  double duration_s = 5.0;
+  std::uint64_t seed = 0;
+  bool progress = false;
+
+  Params model{};
+  Vec6 x0 = (Vec6() << 0.0, 0.0, 0.45, 0.0, 0.0, 0.0).finished();  ///< initial pose, at rest
+  double dt = 2.5e-5;                                              ///< largest integration step [s]
+  double period_s = 5e-4;                                          ///< control period T [s]
+  double command_deadline_s = 4e-4;
+  double lockstep_guard_s = 2.0;
+  double boot_guard_s = 10.0;
+
+  double effort_limit = 300.0;          ///< N
+  double force_time_constant_s = 1e-4;  ///< s (0: ideal)
+  double position_noise_m = 5e-6;       ///< std of the Hall-sensor noise [m]
+  double position_resolution_m = 1e-6;  ///< quantisation step [m] (0: none)
+  std::uint32_t watchdog_cycles = 10;
+  std::uint32_t quick_stop_cycles = 10;
+  bool fd_feedback = true;
+  std::int64_t heartbeat_period_ns = 100'000'000;
+};
+
+struct Stats {
+  std::string status = "ok";
+  std::uint64_t cycles = 0;
+  std::uint64_t watchdog_faults = 0;
+  std::uint64_t emcy_sent = 0;
+  std::uint64_t commands_rejected = 0;
+  std::uint64_t missed_command_cycles = 0;
+  std::uint64_t effort_limited_cycles = 0;  ///< drive-cycles with the force limit active
+  double energy_final_j = 0.0;
+  double peak_force_n = 0.0;    ///< largest |force| applied by a drive
+  double peak_speed_mps = 0.0;  ///< largest |strut speed| (true) at a sample
+};
+
+/// Runs one plant process life on an open bus. `ground_truth` (may be null) gets the CSV header
+/// and one row per cycle. Returns the process exit status (0 ok, 1 fault); `stats` is filled
+/// in every case.
+int run(const Config& config, hal_linux::BusSelection& bus, hal::LogSink& log,
+        std::FILE* ground_truth, const std::atomic<bool>& stop, Stats& stats);
+
+/// The ground-truth CSV header line (without newline).
+[[nodiscard]] const char* ground_truth_header();
+
+}  // namespace hexapod_plant
