@@ -144,7 +144,7 @@ def own_metrics(out, c):
     pidx = {int(k): i for i, k in enumerate(pl["cycle"])}
     run = [i for i, p in enumerate(fw["phase"]) if p == 1.0]
     c0 = fw["cycle"][run[0]]
-    te, ce, dcmd = [], [], 0.0
+    te, ce, ci, dci, dcmd = [], [], [], 0.0, 0.0
     for i in run:
         t = (fw["cycle"][i] - c0) * PERIOD_S
         xd, yd = command(c, t)
@@ -153,11 +153,16 @@ def own_metrics(out, c):
         if t < SETTLE_S - 1e-9 or j is None:
             continue
         x, y = pl["x_ee"][j], pl["y_ee"][j]
+        # contour index (14), R = 1, of the firmware's VCS errors (|eps_t| < 0.95 here)
+        et = fw["eps_t"][i]
+        ci.append(fw["eps_n"][i] - (1.0 - math.sqrt(1.0 - et * et)))
+        dci = max(dci, abs(ci[-1] - fw["eps_ind"][i]))
         te.append(math.hypot(xd - x, yd - y))
         ce.append(contour_distance(c, x, y))
     xi = [fw["xi_hat"][i] for i in run]
     return {"tracking_rms": rms(te), "contour_rms": rms(ce), "contour_max": max(ce),
-            "n": len(te), "command_diff": dcmd, "xi": xi,
+            "n": len(te), "command_diff": dcmd, "xi": xi, "index_rms": rms(ci),
+            "index_diff": dci,
             "t": [(fw["cycle"][i] - c0) * PERIOD_S for i in run]}
 
 
@@ -255,6 +260,12 @@ def _scenario_case(ctx, scenario, c):
                           ("tracking_error_rms_m", own["tracking_rms"])):
             check(close(m.get(key), mine), "%s %s: %s %s = own %.6g" % (scenario, ctrl, key,
                                                                           m.get(key), mine))
+        check(close(m.get("contour_index_rms"), own["index_rms"]),
+              "%s %s: contour_index_rms %s = own (14) of eps_n, eps_t %.6g" % (
+                  scenario, ctrl, m.get("contour_index_rms"), own["index_rms"]))
+        if ctrl != "tn-normal":  # the T-N law records its own variable, eps_n, as eps_ind
+            check(own["index_diff"] < 1e-8, "%s %s: the firmware's eps_ind is (14) (%.1e)" % (
+                scenario, ctrl, own["index_diff"]))
         check(m["effort_limited_cycles"] == 0, "%s %s: no effort clamped" % (scenario, ctrl))
         check(m["ci_saturated_cycles"] == 0, "%s %s: |eps_t| never clamped in (14)" %
               (scenario, ctrl))

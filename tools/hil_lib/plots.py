@@ -130,19 +130,19 @@ def _torque_plot(pdir, fw, plant, settle_s, title):
 
 
 def arm2_contour_plots(out_dir, fw, plant, settle_s, budget_us, title, curve, distance, command,
-                       period_s):
+                       period_s, index):
     """Seed 000 contour runs: contour_path.png (the plant's end-effector path against the desired
     contour in the plane), contour_errors.png (tracking error, true contour error and the
     contour index over time), joint_torques.png, switching_gain.png (xi_hat and the sliding
     variable z2 against its boundary layer), compute_time.png.
 
     curve: (x, y) arrays of the whole desired contour; distance(x, y): the true contour error;
-    command(t): P_d at RUN time t."""
+    command(t): P_d at RUN time t; index(eps_n, eps_t): the contour index (14)."""
     pdir = os.path.join(out_dir, "plots")
     os.makedirs(pdir, exist_ok=True)
     written = []
     fi, pi = _joined(fw, plant)
-    have = len(fi) and fw.has("phase", "xd_m", "eps_ind", "xi_hat", "z2", "rho")
+    have = len(fi) and fw.has("phase", "xd_m", "eps_n", "eps_t", "xi_hat", "z2", "rho")
     run = fw["phase"][fi] == PHASE_RUN if have else np.zeros(0, dtype=bool)
     have = have and run.any()
     if have:
@@ -186,11 +186,12 @@ def arm2_contour_plots(out_dir, fw, plant, settle_s, budget_us, title, curve, di
         a1.semilogy(t, np.maximum(1e3 * ce, 1e-6), lw=1.0,
                     label="contour error (distance to the contour)")
         a1.axvline(settle_s, color="0.6", lw=0.8, ls="--", label="end of settling")
-        a2.plot(t, fw["eps_ind"][fr], lw=1.0, label="contour index eps_Ind (14)")
+        ind = index(fw["eps_n"][fr], fw["eps_t"][fr])
+        a2.plot(t, ind, lw=1.0, label="contour index eps_Ind (14)")
         a2.plot(t, fw["eps_n"][fr], lw=0.8, alpha=0.7, label="normal error eps_n")
         a2.plot(t, fw["eps_t"][fr], lw=0.8, alpha=0.7, label="tangential error eps_t")
         if after.any():
-            lim = 1.5 * max(np.abs(fw["eps_ind"][fr][after]).max(),
+            lim = 1.5 * max(np.abs(ind[after]).max(),
                             np.abs(fw["eps_n"][fr][after]).max(), 1e-6)
             a2.set_ylim(-lim, max(lim, 1.1 * np.abs(fw["eps_t"][fr][after]).max()))
         a2.axvline(settle_s, color="0.6", lw=0.8, ls="--")

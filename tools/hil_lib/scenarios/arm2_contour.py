@@ -20,7 +20,11 @@ ellipse does not pass through the start point, it is 0.043 m away):
   tracking_error_rms_m / _max_m  |P_d(t) - P_a(t)|, P_d of eq. (4) computed here at the cycle's
                                  RUN time (command_check_max_m: its largest difference from the
                                  firmware's own xd_m, yd_m)
-  contour_index_rms              the firmware's contour index (14) of the measured pose (eps_ind)
+  contour_index_rms              the contour index (14) of the measured pose, from the firmware's
+                                 VCS errors eps_n, eps_t (R = 1, |eps_t| clamped at
+                                 controller.vcs.eps_t_limit_ratio as in the firmware); computed
+                                 here for every law (the tn-normal law records its regulated
+                                 variable eps_n in the eps_ind column)
   switching_gain_final           xi_hat of the last RUN cycle (None for computed-torque)
   step_compute_us                the firmware's compute time of the RUN cycles (p50, p99, max)
 """
@@ -153,6 +157,12 @@ def ellipse_distance(a, b, u, v):
     return out
 
 
+def contour_index(eps_n, eps_t, limit_ratio=0.95):
+    """seed 000 eq. (14) with R = 1: eps_n - (1 - sqrt(1 - eps_t^2)), |eps_t| clamped."""
+    et = np.clip(np.asarray(eps_t, dtype=float), -limit_ratio, limit_ratio)
+    return np.asarray(eps_n, dtype=float) - (1.0 - np.sqrt(1.0 - et * et))
+
+
 def contour_distance(c, x, y):
     """True contour error: shortest distance [m] from the work-space points (x, y) to the whole
     desired curve of c (contour_of)."""
@@ -199,7 +209,7 @@ def contour_metrics(fw, plant, values, settle_s, scenario_name, controller_name)
         "effort_limited_cycles": None,
         "command_check_max_m": None,
     }
-    need_fw = ("cycle", "t_s", "phase", "xd_m", "yd_m", "eps_ind", "xi_hat", "compute_ns")
+    need_fw = ("cycle", "t_s", "phase", "xd_m", "yd_m", "eps_n", "eps_t", "xi_hat", "compute_ns")
     if fw.rows == 0 or plant.rows == 0 or not fw.has(*need_fw) or \
             not plant.has("cycle", "x_ee", "y_ee", "tau1_actual", "tau2_actual"):
         m["note"] = "no RUN data (firmware.csv or plant.csv missing, empty or of another law)"
@@ -232,7 +242,8 @@ def contour_metrics(fw, plant, values, settle_s, scenario_name, controller_name)
     m["tracking_error_max_m"] = _r(te.max())
     if m["tracking_error_rms_m"]:
         m["contour_to_tracking_rms"] = _r(_rms(ce) / _rms(te))
-    m["contour_index_rms"] = _r(_rms(fw["eps_ind"][fi]))
+    limit = float(values.get("controller.vcs.eps_t_limit_ratio", 0.95))
+    m["contour_index_rms"] = _r(_rms(contour_index(fw["eps_n"][fi], fw["eps_t"][fi], limit)))
     if controller_name != "computed-torque":
         m["switching_gain_final"] = _r(fw["xi_hat"][run_idx[-1]])
         m["switching_gain_start"] = _r(fw["xi_hat"][run_idx[0]])
@@ -296,7 +307,9 @@ def _plots(d, title):
     curve = (c["cx"] + cb * u - sb * v, c["cy"] + sb * u + cb * v)
     return plots.arm2_contour_plots(
         d.out_dir, d.fw, d.plant, d.scenario.settle_s, d.budget_us, title, curve,
-        lambda x, y: contour_distance(c, x, y), lambda t: command(c, t), d.period_s)
+        lambda x, y: contour_distance(c, x, y), lambda t: command(c, t), d.period_s,
+        lambda en, et: contour_index(en, et,
+                                     float(d.values.get("controller.vcs.eps_t_limit_ratio", 0.95))))
 
 
 def _scenario(name, kind, what, extra=()):
