@@ -19,7 +19,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <initializer_list>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -612,6 +614,111 @@ TEST(SocketCanVcan, ErrorFramesBecomeCounters) {
   EXPECT_EQ(d.bus_errors, 1U);
 }
 
+// Injects error frames through a plain raw socket on `iface`; false (with errno) if the kernel
+// refuses one.
+bool inject_frames(const std::string& iface, std::initializer_list<can_frame> frames) {
+  const int s = socket(PF_CAN, SOCK_RAW, CAN_RAW);
+  if (s < 0) return false;
+  sockaddr_can addr{};
+  addr.can_family = AF_CAN;
+  addr.can_ifindex = static_cast<int>(if_nametoindex(iface.c_str()));
+  bool ok = bind(s, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) == 0;
+  for (const can_frame& f : frames) {
+    if (!ok) break;
+    ok = write(s, &f, sizeof(f)) == static_cast<ssize_t>(sizeof(f));
+  }
+  const int err = errno;
+  ::close(s);
+  errno = err;
+  return ok;
+}
+
+can_frame error_frame(canid_t classes, std::initializer_list<std::pair<int, std::uint8_t>> bytes) {
+  can_frame e{};
+  e.can_id = CAN_ERR_FLAG | classes;
+  e.len = CAN_ERR_DLC;
+  for (const auto& [i, v] : bytes) e.data[i] = v;
+  return e;
+}
+
+// Acceptance filters select data frames only: error frames still reach the counters (the
+// socket's CAN_RAW_ERR_FILTER is separate), the rest of the error classes is counted, and a
+// controller's receive overflow counts as a lost frame.
+TEST(SocketCanVcan, ErrorFramesCountedWhileFiltering) {
+  MC_NEED_FD_IFACE();
+  auto rx = open_bus(fd_iface());
+  ASSERT_TRUE(rx);
+  const hal::CanFilter only{0x123, 0x7FF, false, true};
+  ASSERT_EQ(rx->set_filters({&only, 1}), CanStatus::kOk);
+  can_frame other{};
+  other.can_id = 0x124;
+  other.len = 1;
+  can_frame wanted{};
+  wanted.can_id = 0x123;
+  wanted.len = 2;
+  wanted.data[0] = 0xA5;
+  wanted.data[1] = 0x5A;
+  const bool ok = inject_frames(
+      fd_iface(),
+      {error_frame(CAN_ERR_CRTL, {{1, CAN_ERR_CRTL_RX_OVERFLOW | CAN_ERR_CRTL_RX_WARNING}}),
+       error_frame(CAN_ERR_ACK, {}), error_frame(CAN_ERR_LOSTARB, {{0, 5}}),
+       error_frame(CAN_ERR_TX_TIMEOUT, {}),
+       error_frame(CAN_ERR_TRX, {{4, CAN_ERR_TRX_CANH_SHORT_TO_GND}}), other,
+       error_frame(CAN_ERR_RESTARTED, {}), error_frame(CAN_ERR_CRTL, {{1, CAN_ERR_CRTL_ACTIVE}}),
+       wanted});
+  if (!ok) GTEST_SKIP() << "this kernel refuses injected error frames: " << std::strerror(errno);
+  CanFrame got;
+  ASSERT_EQ(rx->receive(got, kSec), CanStatus::kOk);
+  EXPECT_EQ(got.id, 0x123U);
+  EXPECT_EQ(got.len, 2);
+  EXPECT_EQ(got.data[0], 0xA5);
+  EXPECT_EQ(rx->receive(got, 20 * kMs), CanStatus::kTimeout);  // 0x124 was filtered out
+  const hal::CanCounters c = rx->counters();
+  EXPECT_EQ(c.error_frames, 7U);
+  EXPECT_EQ(c.rx_overruns, 1U);  // the controller's overflow: at least one frame lost
+  EXPECT_EQ(c.error_warning, 1U);
+  EXPECT_EQ(c.error_passive, 0U);
+  EXPECT_EQ(c.bus_off, 0U);
+  EXPECT_EQ(c.rx_frames, 1U);
+  const hal_linux::SocketCanErrorCounters d = rx->error_counters();
+  EXPECT_EQ(d.controller_rx_overflow, 1U);
+  EXPECT_EQ(d.no_ack, 1U);
+  EXPECT_EQ(d.lost_arbitration, 1U);
+  EXPECT_EQ(d.tx_timeouts, 1U);
+  EXPECT_EQ(d.transceiver_errors, 1U);
+  EXPECT_EQ(d.restarts, 1U);
+  EXPECT_EQ(d.back_to_active, 1U);
+  EXPECT_EQ(d.protocol_errors, 0U);
+}
+
+// ---- missing and non-CAN interfaces ---------------------------------------------------------
+
+TEST(SocketCanVcan, OpenOnMissingInterfaceSaysHowToCreateIt) {
+  MC_NEED_FD_IFACE();  // a kernel with CAN: the interface is what is missing
+  const std::string name = "vcan9";
+  const hal_linux::SocketCanProbe p = hal_linux::probe_socketcan(name.c_str());
+  ASSERT_EQ(p.problem, SocketCanProblem::kNoSuchInterface) << p.message;
+  SocketCanOptions o;
+  o.interface = name;
+  std::string err;
+  EXPECT_EQ(SocketCanBus::open(o, &err), nullptr);
+  EXPECT_EQ(err, p.message);
+  EXPECT_NE(err.find("sudo ip link add dev vcan9 type vcan && sudo ip link set vcan9 mtu 72 up"),
+            std::string::npos)
+      << err;
+}
+
+TEST(SocketCanVcan, OpenOnNonCanInterfaceRefused) {
+  MC_NEED_FD_IFACE();
+  const hal_linux::SocketCanProbe p = hal_linux::probe_socketcan("lo");  // always there
+  ASSERT_EQ(p.problem, SocketCanProblem::kNotCanInterface) << p.message;
+  SocketCanOptions o;
+  o.interface = "lo";
+  std::string err;
+  EXPECT_EQ(SocketCanBus::open(o, &err), nullptr);
+  EXPECT_NE(err.find("'lo' is not a CAN interface"), std::string::npos) << err;
+}
+
 // ---- interface down ---------------------------------------------------------------------------
 
 TEST(SocketCanVcan, OpenOnDownInterfaceSaysHowToBringItUp) {
@@ -645,13 +752,39 @@ bool set_link(const std::string& iface, bool up) {
   return ok;
 }
 
+bool set_mtu(const std::string& iface, int mtu) {
+  const int s = socket(PF_CAN, SOCK_RAW, CAN_RAW);
+  if (s < 0) return false;
+  ifreq ifr{};
+  std::memcpy(ifr.ifr_name, iface.c_str(), std::min(iface.size(), sizeof(ifr.ifr_name) - 1));
+  ifr.ifr_mtu = mtu;
+  const bool ok = ioctl(s, SIOCSIFMTU, &ifr) == 0;
+  ::close(s);
+  return ok;
+}
+
+// Leaves the down interface as the other tests expect it (down, CAN FD MTU) whatever happened.
+struct RestoreDownIface {
+  std::string iface;
+  ~RestoreDownIface() {
+    (void)set_link(iface, false);
+    (void)set_mtu(iface, static_cast<int>(CANFD_MTU));
+  }
+};
+
+#define MC_NEED_ROOT_FOR(iface)                                                                \
+  do {                                                                                         \
+    if (geteuid() != 0) {                                                                      \
+      if (require_vcan()) FAIL() << "MC_REQUIRE_VCAN=1 but not root: cannot toggle " << iface; \
+      GTEST_SKIP() << "needs root to bring " << iface << " up and down";                       \
+    }                                                                                          \
+  } while (0)
+
 TEST(SocketCanVcan, InterfaceGoingDownIsReported) {
   const std::string iface = down_iface();
   MC_NEED_IFACE(iface, SocketCanProblem::kInterfaceDown, 0);
-  if (geteuid() != 0) {
-    if (require_vcan()) FAIL() << "MC_REQUIRE_VCAN=1 but not root: cannot toggle " << iface;
-    GTEST_SKIP() << "needs root to bring " << iface << " up and down";
-  }
+  MC_NEED_ROOT_FOR(iface);
+  RestoreDownIface restore{iface};
   ASSERT_TRUE(set_link(iface, true)) << std::strerror(errno);
   auto bus = open_bus(iface);
   ASSERT_TRUE(bus);
@@ -667,6 +800,77 @@ TEST(SocketCanVcan, InterfaceGoingDownIsReported) {
   EXPECT_EQ(bus->last_errno(), ENETDOWN);
   EXPECT_EQ(bus->counters().io_errors, 2U);
   EXPECT_EQ(bus->counters().tx_frames, 1U);
+}
+
+// After the link went down and came back up, the same socket sends and receives again.
+TEST(SocketCanVcan, InterfaceBackUpAfterDown) {
+  const std::string iface = down_iface();
+  MC_NEED_IFACE(iface, SocketCanProblem::kInterfaceDown, 0);
+  MC_NEED_ROOT_FOR(iface);
+  RestoreDownIface restore{iface};
+  ASSERT_TRUE(set_link(iface, true)) << std::strerror(errno);
+  auto bus = open_bus(iface);
+  auto peer = open_bus(iface);
+  ASSERT_TRUE(bus && peer);
+  ASSERT_TRUE(set_link(iface, false)) << std::strerror(errno);
+  CanFrame got;
+  EXPECT_EQ(bus->receive(got, kSec), CanStatus::kIoError);
+  EXPECT_EQ(bus->last_errno(), ENETDOWN);
+  EXPECT_EQ(bus->send(classic(0x2, false, 1, 0)), CanStatus::kIoError);
+  EXPECT_EQ(bus->last_errno(), ENETDOWN);
+
+  ASSERT_TRUE(set_link(iface, true)) << std::strerror(errno);
+  EXPECT_TRUE(bus->link_up());
+  (void)peer->receive(got, 0);  // the peer's own ENETDOWN notice, if it is still pending
+  const CanFrame f = classic(0x3, false, 3, 7);
+  ASSERT_EQ(bus->send(f), CanStatus::kOk);
+  CanStatus st = peer->receive(got, kSec);
+  if (st == CanStatus::kIoError) st = peer->receive(got, kSec);  // the notice came only now
+  ASSERT_EQ(st, CanStatus::kOk);
+  EXPECT_TRUE(same_frame(got, f));
+  const CanFrame back = classic(0x4, false, 2, 9);
+  ASSERT_EQ(peer->send(back), CanStatus::kOk);
+  ASSERT_EQ(bus->receive(got, kSec), CanStatus::kOk);
+  EXPECT_TRUE(same_frame(got, back));
+  EXPECT_EQ(bus->counters().io_errors, 2U);
+}
+
+// An interface whose MTU went down to classical CAN after the bus was opened for CAN FD: the
+// backend still takes FD frames (it decided at open), the kernel refuses them (EINVAL), and that
+// surfaces as an I/O error, not as a frame on the wire; classical frames still go through.
+TEST(SocketCanVcan, FdFrameAfterTheMtuWentClassicalIsRefusedByTheKernel) {
+  const std::string iface = down_iface();
+  MC_NEED_IFACE(iface, SocketCanProblem::kInterfaceDown, 0);
+  MC_NEED_ROOT_FOR(iface);
+  RestoreDownIface restore{iface};
+  ASSERT_TRUE(set_mtu(iface, static_cast<int>(CANFD_MTU))) << std::strerror(errno);
+  ASSERT_TRUE(set_link(iface, true)) << std::strerror(errno);
+  auto bus = open_bus(iface);
+  ASSERT_TRUE(bus);
+  ASSERT_TRUE(bus->fd_enabled());
+  ASSERT_TRUE(set_link(iface, false)) << std::strerror(errno);
+  ASSERT_TRUE(set_mtu(iface, static_cast<int>(CAN_MTU))) << std::strerror(errno);
+  ASSERT_TRUE(set_link(iface, true)) << std::strerror(errno);
+  EXPECT_EQ(hal_linux::probe_socketcan(iface.c_str()).mtu, static_cast<int>(CAN_MTU));
+  auto watch = open_bus(iface);  // opened now: a classical bus
+  ASSERT_TRUE(watch);
+  EXPECT_FALSE(watch->fd_enabled());
+  CanFrame got;
+  (void)bus->receive(got, 0);  // the ENETDOWN notice of the MTU change
+
+  CanFrame fd = classic(0x55, false, 8, 1);
+  fd.flags |= hal::kCanFd | hal::kCanBrs;
+  fd.len = 12;
+  const std::uint64_t io_before = bus->counters().io_errors;
+  EXPECT_EQ(bus->send(fd), CanStatus::kIoError);
+  EXPECT_EQ(bus->last_errno(), EINVAL);
+  EXPECT_EQ(bus->counters().io_errors, io_before + 1);
+  EXPECT_EQ(watch->send(fd), CanStatus::kFdNotEnabled);  // refused before the kernel
+  const CanFrame c = classic(0x56, false, 4, 3);
+  ASSERT_EQ(bus->send(c), CanStatus::kOk);
+  ASSERT_EQ(watch->receive(got, kSec), CanStatus::kOk);
+  EXPECT_TRUE(same_frame(got, c));  // the classical frame, and nothing of the FD one
+  EXPECT_EQ(watch->receive(got, 20 * kMs), CanStatus::kTimeout);
 }
 
 }  // namespace
