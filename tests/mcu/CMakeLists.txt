@@ -1,12 +1,52 @@
-# Bare-metal images run under qemu-system-arm (tools/mcu-run builds the cross preset on demand).
+# Bare-metal images run under qemu-system-arm (tools/mcu-run builds the cross preset on demand,
+# in build/<preset>, or in ${MC_MCU_BUILD_DIR_PREFIX}<m7|m4f|m3> when that is set).
+set(MC_MCU_BUILD_DIR_PREFIX "" CACHE STRING
+    "Build trees of the cross presets for the mcu tests: PREFIX + m7, m4f, m3 (empty: build/<preset>)")
+function(mc_mcu_run_command out preset image)
+  set(cmd ${PROJECT_SOURCE_DIR}/tools/mcu-run ${preset} ${image})
+  if(MC_MCU_BUILD_DIR_PREFIX)
+    string(REPLACE "cortex-" "" short ${preset})
+    list(APPEND cmd --build-dir ${MC_MCU_BUILD_DIR_PREFIX}${short})
+  endif()
+  set(${out} ${cmd} PARENT_SCOPE)
+endfunction()
+
 foreach(preset cortex-m7 cortex-m4f)
-  add_test(NAME mcu.${preset}.selftest
-    COMMAND ${PROJECT_SOURCE_DIR}/tools/mcu-run ${preset} mcu_selftest)
+  mc_mcu_run_command(cmd ${preset} mcu_selftest)
+  add_test(NAME mcu.${preset}.selftest COMMAND ${cmd})
   # the runner must report a failing image as a failure: an image with one planted failing check
-  add_test(NAME mcu.${preset}.planted_failure_is_reported
-    COMMAND ${PROJECT_SOURCE_DIR}/tools/mcu-run ${preset} mcu_selftest_planted_failure)
+  mc_mcu_run_command(cmd ${preset} mcu_selftest_planted_failure)
+  add_test(NAME mcu.${preset}.planted_failure_is_reported COMMAND ${cmd})
   set_tests_properties(mcu.${preset}.selftest mcu.${preset}.planted_failure_is_reported
     PROPERTIES LABELS "mcu" SKIP_RETURN_CODE 77 TIMEOUT 600)
   set_tests_properties(mcu.${preset}.planted_failure_is_reported PROPERTIES
     PASS_REGULAR_EXPRESSION "FAIL planted failure.*mcu selftest: 1 failures.*exit status 1")
 endforeach()
+
+# Golden vectors (firmware/apps/mcu_golden): every law on both FPU targets replays the
+# committed vectors and must agree with the host within its tolerance (exit status 0, the
+# report line says PASS).
+foreach(preset cortex-m7 cortex-m4f)
+  foreach(law contour_index tn_normal computed_torque joint_pd virtual_constraint)
+    mc_mcu_run_command(cmd ${preset} mcu_golden_${law})
+    add_test(NAME mcu.${preset}.golden.${law} COMMAND ${cmd})
+    set_tests_properties(mcu.${preset}.golden.${law} PROPERTIES LABELS "mcu" SKIP_RETURN_CODE 77
+      TIMEOUT 600 PASS_REGULAR_EXPRESSION "golden [^\n]*: PASS.*exit status 0")
+  endforeach()
+endforeach()
+
+# Golden vectors (firmware/apps/mcu_golden): the recorder, and target mcu-golden-update that
+# rewrites the committed vectors from a host closed-loop run of every law.
+add_executable(mcu_golden_gen golden_gen.cpp)
+target_link_libraries(mcu_golden_gen PRIVATE mcu_golden_cases mc_warnings)
+add_custom_target(mcu-golden-update
+  COMMAND mcu_golden_gen --out ${PROJECT_SOURCE_DIR}/firmware/apps/mcu_golden/golden
+  DEPENDS mcu_golden_gen
+  COMMENT "recording the golden vectors into firmware/apps/mcu_golden/golden"
+  VERBATIM)
+
+# The committed vectors replayed on the host (also under ASan in the sanitizer tree).
+mc_add_gtest(NAME mcu_golden_host_test
+  SOURCES golden_host_test.cpp
+  LIBS mcu_golden_cases
+  LABELS unit mcu)
