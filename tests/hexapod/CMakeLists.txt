@@ -17,3 +17,14 @@ if(TARGET hexapod_mechanics)
     LIBS fw_hexapod_control hexapod_mechanics
     LABELS unit hexapod)
 endif()
+
+mc_add_gtest(NAME hexapod_law_test
+  SOURCES law_test.cpp
+  LIBS fw_hexapod_control
+  LABELS unit hexapod)
+
+mc_add_gtest(NAME hexapod_closed_loop_test
+  SOURCES closed_loop_test.cpp
+  LIBS fw_hexapod_control
+  LABELS unit hexapod
+  TIMEOUT 600)

@@ -1,0 +1,180 @@
+// Seed 003 control laws for the hexapod, one runtime::ControlLaw with the law chosen at
+// construction (6 axes, strut lengths in, strut forces out):
+//
+//   CF-FF: classic feedforward computed force (Section 5.1): u = u_C - K_P e - k_I int(e) -
+//          K_D (qdot_num - qdot_a,d), qdot_num the backward difference of the measured lengths.
+//   P-FF:  (15) u = u_C - K_D (s1 - s2), with the Berghuis-Nijmeijer observer (16).
+//   P-SM:  (36) u = u_C - K_D (s1 - s2) + A_f u_f, u_f from (37) with Y_f from (38).
+//   P-SM': P-SM with K_I multiplied by 100 and epsilon divided by 4 (Section 5.2, large initial
+//          errors).
+//
+// Common to all: the desired-dynamics compensation (11) with friction (Section 3.2),
+//   u_C = A(x_d, v_d, a_d) p_hat + A_f(x_d, v_d, a_d) p_f_bar,   p_f_bar = scale * p_f_hat
+// (the paper's robustness experiment: p_f_bar = p_f_hat / 2), evaluated on the desired motion
+// only: the firmware never needs the forward kinematics. e = q_a - q_a,d.
+//
+// s1 - s2 (below (15)). The paper prints s1 - s2 = qdot_a - Lambda_2 (q_a - qhat_a) - qdot_a,d +
+// Lambda_1 (q_a - q_a,d); from s1 = edot + Lambda_1 e and s2 = d/dt(q_a - qhat_a) + Lambda_2
+// (q_a - qhat_a) the measured velocity cancels and the first term is the observer's estimate
+// qhat_dot_a, not qdot_a (a typo of the paper: with qdot_a the difference would not be
+// computable without a velocity sensor). Implemented:
+//   s1 - s2 = qhat_dot_a - qdot_a,d + Lambda_1 e - Lambda_2 (q_a - qhat_a).
+// Observer (16): qhat_dot = z + L_D (q_a - qhat), L_D = l_D + Lambda_2; z' = qddot_a,d + L_P
+// (q_a - qhat), L_P = l_D Lambda_2 (poles of the error dynamics at -l_D and -Lambda_2). It is
+// integrated in deviation from the desired motion, dq = qhat - q_a,d and dz = z - qdot_a,d:
+//   dq' = dz + L_D ehat,  dz' = L_P ehat,  qhat = q_a,d + dq,  qhat_dot = qdot_a,d + dz + L_D ehat
+// (the same system: qddot_a,d cancels). The desired motion then enters exactly and only the
+// correction is integrated by explicit Euler at T (T (l_D + Lambda_2) = 0.11 at 2 kHz); a plain
+// Euler step of (16) itself lags the fast desired motion by O(T) (3.5 mm/s on the circle).
+// (37) per friction parameter k: outside the boundary layer (|Y_f,k| > eps_k) u_f,k =
+// -rho_k sgn(Y_f,k) and the integral is held (no windup); inside it u_f,k = -(rho_k / eps_k)
+// Y_f,k - K_I,k I_k with I_k += T Y_f,k accumulated only in the cycles inside the layer (the
+// paper's int_{t0}^t read as the integral over the in-layer time since the start of RUN).
+// Every command is clamped to +-force_limit (and a non-finite one set to 0).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "control/hexapod/hexapod_trajectory.hpp"
+#include "models/hexapod/hexapod_model.hpp"
+#include "runtime/control_law.hpp"
+
+namespace control::hexapod {
+
+enum class Law : int { kCfFf = 0, kPFf = 1, kPSm = 2, kPSmPrime = 3 };
+
+[[nodiscard]] constexpr const char* to_string(Law l) {
+  switch (l) {
+    case Law::kCfFf: return "cf-ff";
+    case Law::kPFf: return "p-ff";
+    case Law::kPSm: return "p-sm";
+    case Law::kPSmPrime: return "p-sm-prime";
+  }
+  return "?";
+}
+
+using FrictionArray = std::array<double, models::hexapod::kFrictionParams>;
+
+/// Table 2 (the P-SM rows: rho_k, epsilon_k and K_I,k for k = 1..14, Table 1's order).
+/// K_I: the column is headed "K_I [10^3]". Read as thousands (K_I,k = 310 ... 110780), the
+/// integral's corner K_I / (rho / eps) is 80 rad/s for P-SM, but P-SM' (K_I x 100) puts it at
+/// 2000 rad/s, above the observer's poles (42, 180 rad/s) and near the 2 kHz sampling: the loop
+/// is unstable (tests/hexapod/closed_loop_test.cpp shows it), which contradicts Section 5.2.
+/// Read as the printed numbers (K_I,k = 0.31 ... 110.78), P-SM and P-SM' are both stable and the
+/// paper's findings hold (P-SM better than P-FF; P-SM' with less overshoot from a large initial
+/// error). The default is the printed numbers; the image's controller.kis_scale = 1000 gives the
+/// other reading.
+inline constexpr FrictionArray kTable2Rho = {6.32,   7.15,   99.39,  74.43,  129.05,
+                                             72.67,  104.74, 140.78, 210.72, 148.49,
+                                             228.80, 151.94, 178.42, 221.57};
+inline constexpr FrictionArray kTable2Eps = {0.06, 0.06, 0.16, 0.16, 0.16, 0.16, 0.16,
+                                             0.16, 0.16, 0.16, 0.16, 0.16, 0.16, 0.16};
+inline constexpr FrictionArray kTable2Ki = {0.31,  0.35,   49.69, 37.21,  64.52, 36.33, 52.37,
+                                            70.39, 105.36, 74.24, 114.40, 75.97, 89.21, 110.78};
+
+struct LawGains {
+  // CF-FF (Table 2)
+  double kp = 38000.0;    ///< [N/m]
+  double ki = 85000.0;    ///< [N/(m s)]
+  double kd_cf = 1000.0;  ///< [N s/m]
+  // P-FF and P-SM (Table 2)
+  double kd = 1400.0;     ///< K_D [N s/m]
+  double lambda1 = 42.0;  ///< [1/s]
+  double lambda2 = 42.0;  ///< [1/s]
+  double l_d = 180.0;     ///< [1/s]
+  // P-SM
+  FrictionArray rho = kTable2Rho;
+  FrictionArray eps = kTable2Eps;
+  FrictionArray ki_sm = kTable2Ki;
+  double prime_ki_factor = 100.0;  ///< P-SM': K_I x this
+  double prime_eps_divisor = 4.0;  ///< P-SM': epsilon / this
+  double force_limit = 300.0;      ///< [N]
+};
+
+/// The nominal model of the feedforward: geometry, p_hat (10) and p_f_bar (14, already scaled).
+struct NominalModel {
+  models::hexapod::Kinematics kin = models::hexapod::make_kinematics(models::hexapod::Geometry{});
+  models::hexapod::RigidParams p_hat = models::hexapod::RigidParams::Zero();
+  models::hexapod::FrictionParams pf_bar = models::hexapod::FrictionParams::Zero();
+};
+
+/// Telemetry columns (at most runtime::kMaxTelemetry = 24).
+enum Telemetry : std::size_t {
+  kQRef = 0,        ///< q1_ref..q6_ref [m]
+  kQdHat = 6,       ///< qd1_hat..qd6_hat [m/s]
+  kUr = 12,         ///< ur1..ur6: A_f u_f [N]
+  kXRef = 18,       ///< x_ref_m, y_ref_m, z_ref_m
+  kUf1 = 21,        ///< u_f,1
+  kUf10 = 22,       ///< u_f,10
+  kLayerMask = 23,  ///< bit k-1: |Y_f,k| <= eps_k
+  kTelemetryCount = 24
+};
+
+class HexapodController final : public runtime::ControlLaw {
+ public:
+  HexapodController(Law law, const LawGains& gains, const NominalModel& model,
+                    const HexapodTrajectory& trajectory);
+
+  [[nodiscard]] std::size_t axis_count() const override { return 6; }
+  [[nodiscard]] std::span<const char* const> telemetry_names() const override;
+  void idle(const runtime::ControlInput& in, std::span<double> telemetry) override;
+  void start(const runtime::ControlInput& in) override;
+  void update(const runtime::ControlInput& in, runtime::ControlOutput& out) override;
+
+  [[nodiscard]] Law law() const { return law_; }
+  [[nodiscard]] const LawGains& gains() const { return gains_; }
+  /// Effective per-parameter values of (37) for this law (P-SM' scaled).
+  [[nodiscard]] const FrictionArray& eps() const { return eps_; }
+  [[nodiscard]] const FrictionArray& ki_sm() const { return ki_; }
+  /// State after the last update (for tests and plots).
+  [[nodiscard]] const models::hexapod::Vec6& qhat() const { return qhat_; }
+  [[nodiscard]] const models::hexapod::Vec6& qhat_dot() const { return qhat_dot_; }
+  [[nodiscard]] const models::hexapod::Vec6& sigma() const { return sigma_; }
+  [[nodiscard]] const models::hexapod::FrictionParams& y_f() const { return yf_; }
+  [[nodiscard]] const models::hexapod::FrictionParams& u_f() const { return uf_; }
+  [[nodiscard]] const models::hexapod::FrictionParams& integral() const { return integral_; }
+  [[nodiscard]] std::uint32_t layer_mask() const { return layer_mask_; }
+  [[nodiscard]] const models::hexapod::Vec6& u_c() const { return uc_; }
+  [[nodiscard]] const models::hexapod::Evaluation& desired() const { return ev_; }
+  [[nodiscard]] std::uint64_t invalid_model_cycles() const { return invalid_; }
+
+  /// (37)-(38) alone: u_f from Y_f, updating the in-layer integrals by dt (exposed for tests).
+  void robust_correction(const models::hexapod::FrictionParams& yf, double dt);
+
+ private:
+  void evaluate_desired(double t);
+  void fill_telemetry(std::span<double> tel) const;
+
+  Law law_;
+  LawGains gains_;
+  NominalModel model_;
+  HexapodTrajectory traj_;
+  FrictionArray eps_{};
+  FrictionArray ki_{};
+
+  models::hexapod::Motion desired_{};
+  models::hexapod::Evaluation ev_{};
+  models::hexapod::Vec6 uc_ = models::hexapod::Vec6::Zero();
+  models::hexapod::Vec6 ur_ = models::hexapod::Vec6::Zero();
+  // observer (16)
+  models::hexapod::Vec6 qhat_ = models::hexapod::Vec6::Zero();
+  models::hexapod::Vec6 dq_ = models::hexapod::Vec6::Zero();  ///< qhat - q_a,d
+  models::hexapod::Vec6 dz_ = models::hexapod::Vec6::Zero();  ///< z - qdot_a,d
+  models::hexapod::Vec6 qhat_dot_ = models::hexapod::Vec6::Zero();
+  models::hexapod::Vec6 sigma_ = models::hexapod::Vec6::Zero();  ///< s1 - s2
+  // CF-FF
+  models::hexapod::Vec6 q_prev_ = models::hexapod::Vec6::Zero();
+  models::hexapod::Vec6 e_int_ = models::hexapod::Vec6::Zero();
+  // P-SM
+  models::hexapod::FrictionParams yf_ = models::hexapod::FrictionParams::Zero();
+  models::hexapod::FrictionParams uf_ = models::hexapod::FrictionParams::Zero();
+  models::hexapod::FrictionParams integral_ = models::hexapod::FrictionParams::Zero();
+  std::uint32_t layer_mask_ = 0;
+  std::uint64_t invalid_ = 0;
+  bool started_ = false;
+};
+
+}  // namespace control::hexapod
