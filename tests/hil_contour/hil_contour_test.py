@@ -376,13 +376,19 @@ def case_switching_gain(ctx):
 
 
 def case_refuse(ctx):
-    """An unknown law, an unknown task and a law that does not fit the scenario are refused
-    before anything starts (exit status 2, no run folder contents)."""
+    """An unknown law, an unknown task, a law that does not fit the scenario and a law or task
+    other than the controller's are refused before anything starts (exit status 2, no
+    summary)."""
     for scenario, args, what in (
             ("arm2-contour-circle", ["--set", "controller.law=4"], "controller.law"),
             ("arm2-contour-circle", ["--set", "task.kind=3"], "task.kind"),
             ("arm2-contour-ellipse", ["--controller", "pd-gravity"], "pd-gravity"),
-            ("arm2-contour-circle", ["--set", "controller.vcs.rho=0"], "controller.vcs.rho")):
+            ("arm2-contour-circle", ["--set", "controller.vcs.rho=0"], "controller.vcs.rho"),
+            # the controller selects the law: a second value is refused by the firmware's
+            # --check-params, before the plant starts
+            ("arm2-contour-circle", ["--set", "controller.law=0"], "controller.law"),
+            ("arm2-track", ["--set", "controller.law=1"], "controller.law"),
+            ("arm2-track", ["--set", "task.kind=2"], "task.kind")):
         out = ctx.out("refused")
         r, s = ctx.hil(scenario, *args, out=out, timeout=60)
         check(r.returncode == 2, "%s %s: exit 2 (%d)" % (scenario, " ".join(args), r.returncode))

@@ -7,9 +7,13 @@ TARGETS = {
     "arm2-firmware": "firmware/apps/arm2/arm2-firmware",
 }
 
+# The image's defaults, given explicitly: a --set of either key on this scenario is then refused
+# before anything starts ("set twice"), instead of a contour law or task that the firmware would
+# refuse only once the plant is up (arm2-contour-* runs those).
 PD_GRAVITY = config.Controller(
     "pd-gravity",
-    "joint-space PD with gravity compensation from the firmware's nominal model (controller.*)")
+    "joint-space PD with gravity compensation from the firmware's nominal model (controller.*)",
+    firmware_sets=("controller.law=0", "task.kind=0"))
 
 
 def _metrics(d):
