@@ -392,7 +392,7 @@ def main():
         # tools/setup-deps run installs can-utils; as root, install it here as run-vcan-vm.sh does
         if os.geteuid() == 0 and shutil.which("apt-get"):
             subprocess.run(["apt-get", "install", "-y", "-q", "--no-install-recommends",
-                            "can-utils"], capture_output=True,
+                            "-o", "DPkg::Lock::Timeout=600", "can-utils"], capture_output=True,
                            env=dict(os.environ, DEBIAN_FRONTEND="noninteractive"))
         if not os.access(CANDUMP, os.X_OK):
             skip("can-utils (candump) is not installed and cannot be installed here: "
