@@ -408,7 +408,8 @@ def main():
     targets = [("canlog", "canlog"), ("candecode", "candecode")]
     for j in jobs:
         targets += [(j["plant"], "plant"), (j["firmware"], "firmware")]
-    make_standin(os.path.abspath(args.bin), standin, dict(targets).items())
+    bin_dir = os.path.abspath(args.bin)
+    make_standin(bin_dir, standin, dict(targets).items())
     share = os.path.join(work, "share")
     os.makedirs(os.path.join(share, "jobs"))
 
@@ -546,6 +547,25 @@ def main():
 
         guest_hash = analysis.log_sha256(out, bus_timestamps=False)
         j["guest_hash"] = guest_hash
+        metrics = guest_metrics(name, out, fws, pls, hs,
+                                {t: config.find_binary(bin_dir, t) for t in (j["plant"],
+                                                                             j["firmware"])})
+        check(metrics == hs.get("metrics"), "%s: the scenario's metrics of the guest run equal the "
+              "host run's (%s)" % (name, metrics_line(metrics)))
+        with open(os.path.join(work, name, "guest-summary.json"), "w") as f:
+            json.dump({"scenario": name, "bus": option(j["guest_argv"]["plant"], "--bus"),
+                       "status": "ok" if fws.get("status") == "ok" and pls.get("status") == "ok"
+                       else "fault: firmware %s, plant %s" % (fws.get("status"),
+                                                              pls.get("status")),
+                       "cycles": fws.get("cycles"), "run_cycles": fws.get("run_cycles"),
+                       "log_sha256": analysis.log_sha256(out),
+                       "log_sha256_frames": guest_hash,
+                       "host_log_sha256_frames": j.get("host_hash"),
+                       "metrics": metrics, "cycle_compute_us": fws.get("cycle_compute_us"),
+                       "processes": {p: {"exit_status": v[0], "wall_s": v[1]}
+                                     for p, v in procs.items()},
+                       "command_lines": j["guest_argv"], "run_folder": out}, f, indent=2)
+            f.write("\n")
         print("     %s log_sha256_frames host (user-space bus) %s" % (name, j.get("host_hash")))
         print("     %s log_sha256_frames guest (vcan0)         %s" % (name, guest_hash))
         check(guest_hash == j.get("host_hash"), "%s: log_sha256_frames over vcan0 in the guest "
@@ -570,6 +590,41 @@ def main():
         except (ValueError, KeyError) as e:
             check(False, "%s: decoding candump with the DBC: %s" % (name, e))
     return finish(t_start, jobs)
+
+
+def guest_metrics(name, out, fw_stats, plant_stats, host_summary, bins):
+    """The scenario's own metrics (its module in tools/hil_lib/scenarios) of a run folder, with
+    the parameter values of the host run: the processes' defaults and the run's --set values."""
+    sc = config.SCENARIOS[name]
+    if sc.metrics is None:
+        return {}
+    try:
+        values = {}
+        for target, owner in ((sc.plant, "plant"), (sc.firmware, "firmware")):
+            values.update({p.key: p.default for p in config.list_params(bins[target], owner)})
+        for key, text in (host_summary.get("parameters") or {}).items():
+            values[key] = float(text)
+        ctrl = next(c for c in sc.controllers if c.name == host_summary.get("controller"))
+        data = config.RunData(
+            scenario=sc, controller=ctrl, out_dir=out,
+            fw=analysis.Table(os.path.join(out, "firmware.csv"), sc.firmware_columns),
+            plant=analysis.Table(os.path.join(out, "plant.csv"), sc.plant_columns),
+            fw_stats=fw_stats, plant_stats=plant_stats, values=values,
+            period_s=host_summary.get("period_s"), budget_us=fw_stats.get("budget_us"))
+        return sc.metrics(data)
+    except Exception as e:  # reported by the comparison with the host run
+        return {"note": "metrics failed: %s: %s" % (type(e).__name__, e)}
+
+
+def metrics_line(m):
+    """A few numbers of a metrics dict, for the log."""
+    flat = []
+    for k, v in sorted(m.items()):
+        if isinstance(v, dict) and "overall" in v:
+            flat.append("%s overall %s" % (k, v["overall"]))
+        elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            flat.append("%s %s" % (k, v))
+    return ", ".join(flat[:6]) or "none"
 
 
 def explain_difference(host, guest):
