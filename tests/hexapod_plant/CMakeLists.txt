@@ -3,7 +3,6 @@ mc_add_gtest(NAME hexapod_plant_mechanics_test
   SOURCES mechanics_test.cpp
   LIBS hexapod_mechanics
   LABELS unit plant)
-set_property(DIRECTORY APPEND PROPERTY LABELS unit plant)
 
 # The hexapod-plant process against a scripted controller (fork/exec, user-space bus).
 mc_add_gtest(NAME hexapod_plant_process_test
@@ -14,3 +13,4 @@ mc_add_gtest(NAME hexapod_plant_process_test
 add_dependencies(hexapod_plant_process_test hexapod-plant)
 target_compile_definitions(hexapod_plant_process_test PRIVATE
   HEXAPOD_PLANT_BIN="$<TARGET_FILE:hexapod-plant>")
+

@@ -172,17 +172,17 @@ TEST(HexapodDynamics, StaticEquilibriumAtHomeByHand) {
 }
 
 TEST(HexapodDynamics, EnergyConservedWithoutFrictionAndForce) {
-  // No gravity, no force, no friction: free motion, 1/2 v^T M v constant. 2 s at the plant's
-  // step (2.5e-5 s).
+  // No gravity, no force, no friction: free motion, 1/2 v^T M v constant. 2 s in steps of
+  // 1e-4 s (four times the plant's default step: the bound holds with margin even so).
   const hp::Hexapod model(no_friction(false));
   hp::Vec6 v0;
   v0 << 0.01, -0.008, 0.006, 0.05, -0.04, 0.06;
   hp::State s = hp::state_from_pose(pose(0.0, 0.0, 0.45, 0, 0, 0), v0);
   const double E0 = model.kinetic_energy(s.q.toRotationMatrix(), s.r, s.v);
   double max_dev = 0.0;
-  for (int i = 0; i < 80000; ++i) {
-    hp::step_rk4(model, s, hp::Vec6::Zero(), 2.5e-5);
-    if (i % 1000 == 999) {
+  for (int i = 0; i < 20000; ++i) {
+    hp::step_rk4(model, s, hp::Vec6::Zero(), 1e-4);
+    if (i % 250 == 249) {
       const double E = model.kinetic_energy(s.q.toRotationMatrix(), s.r, s.v);
       max_dev = std::max(max_dev, std::abs(E - E0));
     }
@@ -210,9 +210,9 @@ TEST(HexapodDynamics, EnergyConservedWithGravityAndConstantForces) {
   const double E0 = energy(s);
   const double T0 = model.kinetic_energy(s.q.toRotationMatrix(), s.r, s.v);
   double max_dev = 0.0;
-  for (int i = 0; i < 40000; ++i) {
-    hp::step_rk4(model, s, Q0, 2.5e-5);
-    if (i % 500 == 499) max_dev = std::max(max_dev, std::abs(energy(s) - E0));
+  for (int i = 0; i < 10000; ++i) {
+    hp::step_rk4(model, s, Q0, 1e-4);
+    if (i % 125 == 124) max_dev = std::max(max_dev, std::abs(energy(s) - E0));
   }
   std::printf("gravity + constant forces: T0 %.6g J, max |E - E0| %.3g J over 1 s\n", T0, max_dev);
   EXPECT_LT(max_dev, 1e-8 * T0) << "T0 " << T0;

@@ -213,6 +213,19 @@ class Controller {
     ASSERT_EQ(sel_.bus->send(f), hal::CanStatus::kOk);
   }
 
+  /// One packed CAN FD command frame (0x120) for nodes 1..6.
+  void packed(std::uint16_t cw, const double (&effort)[6]) {
+    protocol::PackedCommand pc;
+    pc.count = 6;
+    for (std::size_t i = 0; i < 6; ++i) pc.axes[i] = {cw, effort[i]};
+    hal::CanFrame f;
+    ASSERT_TRUE(protocol::encode_packed_command(pc, packed_, f).ok());
+    ASSERT_EQ(sel_.bus->send(f), hal::CanStatus::kOk);
+  }
+
+  /// Time stamps of the frames of the last next_cycle() call, by kind (bus clock).
+  std::int64_t last_feedback_ns() const { return last_feedback_ns_; }
+
   /// The next SYNC and, when `feedback`, the feedback of both drives after it. `own_sync`: the
   /// controller sent the SYNC itself (real time), so it only waits for the feedback.
   bool next_cycle(Cycle& c, bool feedback, double timeout_s = 10.0, bool own_sync = false) {
@@ -253,6 +266,7 @@ class Controller {
           --want;
           break;
         case FrameKind::kFeedbackFd:
+          last_feedback_ns_ = std::max(last_feedback_ns_, f.timestamp_ns);
           EXPECT_TRUE(protocol::accepted(
               protocol::decode_feedback_fd(f, k.node, fbfdc_[i], c.fbfd[i], rejects_)));
           c.fb_valid[i] = true;
@@ -291,6 +305,8 @@ class Controller {
   protocol::E2eChecker fbc_[6];
   protocol::E2eChecker fb2c_[6];
   protocol::E2eChecker fbfdc_[6];
+  protocol::E2eProtector packed_ = protocol::make_protector(FrameKind::kPackedCommand, 0);
+  std::int64_t last_feedback_ns_ = 0;
   protocol::RejectCounters rejects_{};
   std::uint64_t syncs_ = 0;
   int early_syncs_ = 0;
@@ -524,7 +540,7 @@ TEST(HexapodPlantProcess, ForceLimitAndFallWithoutForceEndsInStrokeFault) {
   (void)drive(run, 2, [](int k, int j) { return k == 0 && j == 0 ? 1000.0 : 0.0; });
   for (int k = 0; k < 4000; ++k) {
     Cycle c;
-    if (!run.ctrl().next_cycle(c, true, 2.0)) break;
+    if (!run.ctrl().next_cycle(c, true, 0.5)) break;
     for (std::uint8_t n = 1; n <= 6; ++n) {
       run.ctrl().command(n, protocol::kCwCmdEnableOperation, 0.0);
     }
@@ -549,6 +565,54 @@ TEST(HexapodPlantProcess, ForceLimitAndFallWithoutForceEndsInStrokeFault) {
   }
   EXPECT_LT(shortest, 0.35);
   EXPECT_GT(shortest, 0.34);
+}
+
+TEST(HexapodPlantProcess, ScheduleFitsTheCycleOnTheTimedBus) {
+  // The seed 003 schedule (README): one CAN FD bus, 1 Mbit/s nominal, 16 Mbit/s data, SYNC +
+  // six FeedbackFd + one PackedCommand per 0.5 ms, with the user-space bus's timing model on a
+  // virtual clock. Worst-case frame times of tools/bus-schedule at these rates: SYNC 65 us,
+  // FeedbackFd 47.938 us, PackedCommand 75.438 us: the command is on the bus by
+  // 65 + 6 x 47.938 + 75.438 = 428.1 us after SYNC (plus at most one heartbeat's 65 us of
+  // blocking), inside the 0.5 ms cycle: no command may be missed or late.
+  PlantRun run("fd=1,timing=1,bitrate=1000000,dbitrate=16000000,clock=virtual");
+  run.start({"plant.command_deadline_s=0.00048"});
+  run.ctrl().nmt(co::NmtCommand::kStart);
+  const std::uint16_t seq[] = {protocol::kCwCmdShutdown, protocol::kCwCmdSwitchOn,
+                               protocol::kCwCmdEnableOperation};
+  const double zero[6] = {0, 0, 0, 0, 0, 0};
+  const double F = home_force();
+  const double hold[6] = {F, F, F, F, F, F};
+  std::vector<std::int64_t> syncs;
+  std::int64_t worst_fb = 0;
+  constexpr int kCycles = 600;  // 0.3 s, three heartbeat rounds
+  for (int k = 0; k < kCycles; ++k) {
+    Cycle c;
+    ASSERT_TRUE(run.ctrl().next_cycle(c, true)) << k << run.stderr_text();
+    syncs.push_back(c.sync_time_ns);
+    worst_fb = std::max(worst_fb, run.ctrl().last_feedback_ns() - c.sync_time_ns);
+    run.ctrl().packed(k < 3 ? seq[k] : protocol::kCwCmdEnableOperation, k < 3 ? zero : hold);
+  }
+  Cycle c;
+  ASSERT_TRUE(run.ctrl().next_cycle(c, true));
+  ASSERT_EQ(run.stop(), 0) << run.stderr_text();
+  const std::string st = run.stats();
+  EXPECT_EQ(json_status(st), "ok") << st;
+  EXPECT_EQ(json_number(st, "missed_command_cycles"), 0.0);
+  EXPECT_EQ(run.stderr_text().find("after the virtual deadline"), std::string::npos)
+      << run.stderr_text();
+  EXPECT_NE(run.stderr_text().find("0 with a missed command (0 late"), std::string::npos);
+  // SYNC every 500 us of bus time, never blocked: the plant paces the drives' heartbeats to one
+  // per cycle, sent after the command (428 + 65 = 493 us < 500 us).
+  for (std::size_t k = 1; k < syncs.size(); ++k) {
+    EXPECT_EQ(syncs[k], syncs[0] + static_cast<std::int64_t>(k) * 500'000) << k;
+  }
+  // The last feedback frame ends 65 + 6 x 47.938 = 352.6 us after the start of SYNC; time stamps
+  // are the ends of the frames, so 6 x 47.938 = 287.6 us after the SYNC's, in every cycle.
+  EXPECT_GE(worst_fb, 287'000);
+  EXPECT_LE(worst_fb, 287'700);
+  // The platform was held (the commands arrived every cycle).
+  const Csv csv = run.csv();
+  EXPECT_NEAR(csv.at(csv.rows.size() - 1, "z"), 0.45, 3e-5);
 }
 
 TEST(HexapodPlantProcess, SameSeedSameGroundTruth) {

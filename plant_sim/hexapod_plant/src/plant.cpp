@@ -97,6 +97,54 @@ plant::DriveNodeConfig drive_config(const Config& c) {
   return d;
 }
 
+/// The bus as the drives see it, with heartbeat pacing: once cycling, the heartbeats the drives
+/// produce (0x701..0x77F, classical) are held here and released one per control cycle, in the
+/// slack after the cycle's commands. All six fall due in the same cycle (one period for all);
+/// sent at once they would take 6 x 65 us = 390 us of bus time against a slack of 72 us at
+/// 1/16 Mbit/s (README, seed 003 schedule), and one of them would start in every idle gap of the
+/// next cycles (while the firmware computes), pushing SYNC, feedback and command past the next
+/// SYNC. Paced, a heartbeat lags its due time by at most five cycles (2.5 ms of its 100 ms period).
+class HeartbeatPacer final : public hal::CanBus {
+ public:
+  explicit HeartbeatPacer(hal::CanBus& bus) : bus_(bus) {}
+
+  hal::CanStatus send(const hal::CanFrame& f) override {
+    const bool heartbeat = !f.fd() && !f.extended() && f.id >= 0x701 && f.id <= 0x77F;
+    if (!pacing_ || !heartbeat) return bus_.send(f);
+    if (count_ == held_.size()) return hal::CanStatus::kWouldBlock;
+    held_[(head_ + count_) % held_.size()] = f;
+    ++count_;
+    return hal::CanStatus::kOk;
+  }
+  hal::CanStatus receive(hal::CanFrame& out, std::int64_t timeout_ns) override {
+    return bus_.receive(out, timeout_ns);
+  }
+  hal::CanStatus set_filters(std::span<const hal::CanFilter> filters) override {
+    return bus_.set_filters(filters);
+  }
+  [[nodiscard]] bool fd_enabled() const override { return bus_.fd_enabled(); }
+  [[nodiscard]] hal::CanCounters counters() const override { return bus_.counters(); }
+  [[nodiscard]] hal::CanBitTiming bit_timing() const override { return bus_.bit_timing(); }
+  [[nodiscard]] const char* name() const override { return bus_.name(); }
+
+  /// From now on heartbeats are held (boot-up messages before it go out at once).
+  void start_pacing() { pacing_ = true; }
+  /// Send the oldest held heartbeat, if any.
+  void release_one() {
+    if (count_ == 0) return;
+    (void)bus_.send(held_[head_]);
+    head_ = (head_ + 1) % held_.size();
+    --count_;
+  }
+
+ private:
+  hal::CanBus& bus_;
+  std::array<hal::CanFrame, 32> held_{};
+  std::size_t head_ = 0;
+  std::size_t count_ = 0;
+  bool pacing_ = false;
+};
+
 class Plant {
  public:
   Plant(const Config& c, hal_linux::BusSelection& bus, hal::LogSink& log, std::FILE* gt,
@@ -110,7 +158,8 @@ class Plant {
         gt_(gt),
         stop_(stop),
         stats_(stats),
-        node_(bus_, drive_config(c), log),
+        pacer_(bus_),
+        node_(pacer_, drive_config(c), log),
         model_(c.model),
         hall_(c.position_resolution_m),
         rng_(c.seed),
@@ -464,6 +513,7 @@ class Plant {
 
   void run_lockstep() {
     if (!boot_lockstep()) return;
+    pacer_.start_pacing();
     const std::int64_t start = bus_now(0);
     const std::int64_t t0 = (start + period_ns_ - 1) / period_ns_ * period_ns_;
     const double run_s = cfg_.duration_s + 2.0;
@@ -527,6 +577,7 @@ class Plant {
       // Heartbeats go out once the firmware is done with the cycle: queued earlier they would
       // contend with its commands, and which frame won would depend on process scheduling.
       node_.service_heartbeats(t_k);
+      pacer_.release_one();
       if (all_stopped()) {
         info("every drive stopped by NMT after %" PRIu64 " cycles", stats_.cycles);
         return;
@@ -555,12 +606,17 @@ class Plant {
       }
       std::int64_t now = hal_linux::monotonic_ns();
       node_.service_heartbeats(now);
+      if (cycling && r_prev_sync_) {
+        pacer_.release_one();  // one per cycle, after the cycle's feedback
+        r_prev_sync_ = false;
+      }
       const plant::DrivePollResult r = node_.poll(kPollSliceNs, now);
       now = hal_linux::monotonic_ns();
       if (!started && node_.operational_axes() > 0) {
         started = true;
         start_wall = now;
         info("NMT start: waiting for SYNC");
+        pacer_.start_pacing();
       }
       if (r.sync) {
         if (!started) {
@@ -580,6 +636,7 @@ class Plant {
           last_t_s_ = static_cast<double>(t - t0) * 1e-9;
           latch_and_sample(r.cycle, last_t_s_, interval);
           publish();
+          r_prev_sync_ = true;
           if (frozen_) {
             info("run ended by the stroke fault after %" PRIu64 " cycles", stats_.cycles);
             return;
@@ -627,6 +684,7 @@ class Plant {
   const std::atomic<bool>& stop_;
   Stats& stats_;
 
+  HeartbeatPacer pacer_;
   plant::DriveNode node_;
   Hexapod model_;
   HallSensor hall_;
@@ -637,6 +695,7 @@ class Plant {
   Mat3 fk_R_ = Mat3::Identity();
   Vec3 fk_r_ = Vec3::Zero();
   bool frozen_ = false;
+  bool r_prev_sync_ = false;  ///< real time: a SYNC was handled since the last heartbeat release
   Row row_;
 
   std::array<double, kAxes> setpoint_{};  ///< force setpoints latched for the current interval
