@@ -253,6 +253,8 @@ TEST(Arm2Image, LawThatDoesNotFitTheTaskIsRefusedBeforeAnyFrame) {
     EXPECT_EQ(s.h.plant.frames_from_controller, 0U);
     EXPECT_TRUE(s.h.log.contains("does not fit task.kind"));
     EXPECT_TRUE(s.h.record.tables.empty());
+    const std::string j = s.stats.to_json();
+    EXPECT_NE(j.find("\"status\": \"fault: controller.law "), std::string::npos) << j;
   }
   EXPECT_TRUE(arm2::law_fits_task(arm2::Law::kPdGravity, arm2::TaskKind::kJoint));
   EXPECT_TRUE(arm2::law_fits_task(arm2::Law::kContourIndex, arm2::TaskKind::kEllipse));
@@ -301,6 +303,15 @@ TEST_P(Arm2ImageContourLaws, CleanRunWithTheContourRecord) {
   EXPECT_NEAR(rows[first_run][s.h.record.column("xd_m")], xd, 1e-15);
   EXPECT_NEAR(rows[first_run][s.h.record.column("yd_m")], yd, 1e-15);
   const bool ct = std::string(c.law) == "controller.law=2";
+  const std::string j = s.stats.to_json();
+  EXPECT_NE(j.find("\"status\": \"ok\""), std::string::npos) << j;
+  EXPECT_NE(j.find(std::string("\"law\": \"") +
+                   (ct                                         ? "computed-torque"
+                    : std::string(c.law) == "controller.law=3" ? "tn-normal"
+                                                               : "contour-index") +
+                   "\""),
+            std::string::npos)
+      << j;
   EXPECT_EQ(rows[first_run][s.h.record.column("xi_hat")], ct ? 0.0 : 12.0);
   // every recorded effort is finite and within the law's guard (50 N*m)
   for (const auto& r : rows) {

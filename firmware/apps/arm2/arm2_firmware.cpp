@@ -296,12 +296,24 @@ int Arm2Image::run() {
         .i64(static_cast<std::int64_t>(task_))
         .str(" (pd-gravity needs task.kind 0, the contour laws 1 or 2): nothing started");
     l.emit(platform_.log, hal::LogLevel::kError);
+    if (platform_.stats != nullptr) {
+      hal::LogLine<220> st;
+      st.str("fault: ").str(l.c_str());
+      platform_.stats->text("status", st.c_str());
+      platform_.stats->text("law", law_name(law_));
+      platform_.stats->integer("task_kind", static_cast<std::int64_t>(task_));
+    }
     return 2;
   }
   hal::LogLine<200> l;
   l.str("law ").str(law_name(law_)).str(", task.kind ").i64(static_cast<std::int64_t>(task_));
   l.emit(platform_.log, hal::LogLevel::kInfo);
-  return executive_.run();
+  const int status = executive_.run();
+  if (platform_.stats != nullptr) {
+    platform_.stats->text("law", law_name(law_));
+    platform_.stats->integer("task_kind", static_cast<std::int64_t>(task_));
+  }
+  return status;
 }
 
 }  // namespace arm2

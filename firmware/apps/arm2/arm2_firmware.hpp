@@ -77,7 +77,8 @@ class Arm2Image {
   /// flight_storage must hold kFlightRecorderCycles * kMaxRecordColumns values.
   Arm2Image(hal::Platform& platform, std::span<double> flight_storage);
   /// Boot, enable, run, disable; 0 when the status is ok. A law that does not fit the task
-  /// (law_fits_task) is refused before anything is sent on the bus: error logged, status 2.
+  /// (law_fits_task) is refused before anything is sent on the bus: error logged, stats status
+  /// "fault: ...", return 2. The stats also name the law ("law") and the task ("task_kind").
   int run();
 
   [[nodiscard]] bool configuration_ok() const { return fits_; }
