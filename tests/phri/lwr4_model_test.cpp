@@ -228,6 +228,22 @@ TEST(Lwr4Model, MassMatrixGivesTheKineticEnergyOfTheLinks) {
   }
 }
 
+TEST(Lwr4Model, RotorInertiaAddsToTheDiagonalOnly) {
+  lwr4::Model plain = lwr4::make_lwr4_model();
+  lwr4::Model rotors = plain;
+  rotors.rotor_inertia << 0.3, 0.3, 0.2, 0.2, 0.1, 0.1, 0.06;
+  lwr4::Data d;
+  lwr4::JointVector q;
+  q << 0.3, -0.7, 0.2, 1.1, -0.4, 0.5, 0.9;
+  lwr4::JointMatrix a;
+  lwr4::JointMatrix b;
+  lwr4::mass_matrix(plain, d, q, a);
+  lwr4::mass_matrix(rotors, d, q, b);
+  lwr4::JointMatrix expected = lwr4::JointMatrix::Zero();
+  expected.diagonal() << 0.3, 0.3, 0.2, 0.2, 0.1, 0.1, 0.06;
+  EXPECT_LT((b - a - expected).cwiseAbs().maxCoeff(), 1e-12);
+}
+
 TEST(Lwr4Model, JointLimits) {
   const lwr4::Model m = lwr4::make_lwr4_model();
   EXPECT_NEAR(m.q_max(0), 170.0 * kDeg, 1e-15);

@@ -719,6 +719,43 @@ TEST(VirtualConstraintController, WallDampingOnlyAddsDissipation) {
   const Vec6 extra = b.u_task - a.u_task;
   EXPECT_GT(extra.norm(), 0.0);
   EXPECT_LT(b.v.dot(extra), 0.0);
+  // ... and it reaches the joints: tau_wall - tau_plain = J^T (the extra wrench), with the
+  // model's own Jacobian, so the extra joint power is negative too.
+  lwr4::Data data;
+  lwr4::forward_kinematics(m, data, q);
+  lwr4::Jacobian jac;
+  lwr4::tool_jacobian(data, jac);
+  const JointVector dtau = b.tau - a.tau;
+  EXPECT_LT((dtau - jac.transpose() * extra).norm(), 1e-9 * (1.0 + dtau.norm()));
+  EXPECT_GT(dtau.norm(), 0.0);
+  EXPECT_LT(qd.dot(dtau), 0.0);
+}
+
+namespace {
+/// A clock that advances 250 ns every time it is read.
+class StepClock final : public control::PhriClock {
+ public:
+  std::int64_t now_ns() override { return t_ += 250; }
+
+ private:
+  std::int64_t t_ = 0;
+};
+}  // namespace
+
+TEST(VirtualConstraintController, NearestPoseSearchIsTimedWithTheGivenClock) {
+  const lwr4::Model m = cutting_model();
+  control::VirtualConstraintController law(m, control::VirtualConstraintParams{});
+  const tp::CuttingArcTask cut;
+  law.set_task(&cut, tp::TaskParams::Zero());
+  EXPECT_EQ(law.step(cutting_q0(), JointVector::Zero()).nearest_ns, 0);  // no clock: 0
+  StepClock clock;
+  law.set_clock(&clock);
+  // Read once before and once after the search: exactly one clock step.
+  EXPECT_EQ(law.step(cutting_q0(), JointVector::Zero()).nearest_ns, 250);
+  control::GravityCompensationController gc(m, control::GravityCompensationParams{});
+  gc.set_task(&cut, tp::TaskParams::Zero());
+  gc.set_clock(&clock);
+  EXPECT_EQ(gc.step(cutting_q0(), JointVector::Zero()).nearest_ns, 250);
 }
 
 }  // namespace

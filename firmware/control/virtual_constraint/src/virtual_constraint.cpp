@@ -138,7 +138,9 @@ const tp::NearestPoseResult& NearestPoseTracker::update(const math::Pose& x,
   if (task_ == nullptr) return result_;
   const tp::TaskParams window = tp::uniform_window(*task_, alpha);
   // Window around the previous solution (Section IV; Appendix B).
+  const std::int64_t t0 = clock_ != nullptr ? clock_->now_ns() : 0;
   result_ = tp::nearest_pose(*task_, metric, x, sigma_, window, settings, point_);
+  last_ns_ = clock_ != nullptr ? clock_->now_ns() - t0 : 0;
   sigma_ = result_.sigma;
   return result_;
 }
@@ -182,6 +184,7 @@ void record_nearest_pose(const NearestPoseTracker& tracker, PhriCommand& cmd,
   cmd.sigma = res.sigma;
   cmd.psi = res.psi;
   cmd.nearest_iterations = res.iterations;
+  cmd.nearest_ns = tracker.last_ns();
   cmd.nearest_analytic = res.analytic;
   cmd.pos_error_m = (cmd.x.p - cmd.x_desired.p).norm();
   cmd.ang_error_rad = math::quat_angle(math::quat_error(cmd.x.q, cmd.x_desired.q));
@@ -251,7 +254,8 @@ const PhriCommand& VirtualConstraintController::step(const JointVector& q,
                                            math::Mat3(a.bottomRightCorner<3, 3>()));
     cmd_.u_task += wd;
   }
-  cmd_.tau += jac_.transpose() * w.total;
+  // The whole task wrench (with the sampled-wall damping when it is on) goes to the joints.
+  cmd_.tau += jac_.transpose() * cmd_.u_task;
   return cmd_;
 }
 

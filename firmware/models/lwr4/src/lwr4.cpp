@@ -159,6 +159,7 @@ void mass_matrix(const Model& model, Data& data, const JointVector& q, JointMatr
     const Eigen::Matrix<double, 3, kDof> jv = point_jacobian(data, kDof, c);
     m.noalias() += model.payload_mass * jv.transpose() * jv;
   }
+  m.diagonal() += model.rotor_inertia;
 }
 
 bool within_limits(const Model& model, const JointVector& q) {

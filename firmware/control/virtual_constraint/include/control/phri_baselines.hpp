@@ -52,6 +52,8 @@ class GravityCompensationController {
   const PhriCommand& step(const JointVector& q, const JointVector& qd);
   [[nodiscard]] const PhriCommand& command() const { return cmd_; }
   [[nodiscard]] const PhriCounters& counters() const { return counters_; }
+  /// Measure the nearest-pose search of every step with `clock` (PhriCommand::nearest_ns).
+  void set_clock(PhriClock* clock) { tracker_.set_clock(clock); }
 
  private:
   models::lwr4::Model model_;
@@ -103,6 +105,8 @@ class DissipativeConstraintController {
   const PhriCommand& step(const JointVector& q, const JointVector& qd);
   [[nodiscard]] const PhriCommand& command() const { return cmd_; }
   [[nodiscard]] const PhriCounters& counters() const { return counters_; }
+  /// Measure the nearest-pose search of every step with `clock` (PhriCommand::nearest_ns).
+  void set_clock(PhriClock* clock) { tracker_.set_clock(clock); }
 
  private:
   models::lwr4::Model model_;

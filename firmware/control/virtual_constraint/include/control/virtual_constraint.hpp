@@ -66,6 +66,20 @@ struct PhriCounters {
   double psi_max = 0.0;  ///< largest psi* seen (finite values)
 };
 
+/// Optional time source for measuring the nearest-pose search of each step (a firmware image
+/// passes its platform clock; the measurement goes to the log and the run summary, never into
+/// the law).
+class PhriClock {
+ public:
+  [[nodiscard]] virtual std::int64_t now_ns() = 0;
+
+ protected:
+  PhriClock() = default;
+  PhriClock(const PhriClock&) = default;
+  PhriClock& operator=(const PhriClock&) = default;
+  ~PhriClock() = default;
+};
+
 /// Everything one step computed (for the drives and for the log).
 struct PhriCommand {
   JointVector tau = JointVector::Zero();          ///< joint torque command [N m]
@@ -81,6 +95,7 @@ struct PhriCommand {
   double pos_error_m = 0.0;    ///< |e_p*|
   double ang_error_rad = 0.0;  ///< angle of Q_e*
   int nearest_iterations = 0;
+  std::int64_t nearest_ns = 0;  ///< duration of the search (0 without a PhriClock)
   bool nearest_analytic = false;
   std::uint16_t flags = kPhriOk;
 };
@@ -184,8 +199,14 @@ class NearestPoseTracker {
   /// x_d(sigma*) and its derivative after update().
   [[nodiscard]] const trajectory::phri::TaskPoint& point() const { return point_; }
   [[nodiscard]] const trajectory::phri::NearestPoseResult& result() const { return result_; }
+  /// Time source for the search duration (nullptr: not measured).
+  void set_clock(PhriClock* clock) { clock_ = clock; }
+  /// Duration of the last update()'s search [ns] (0 without a clock).
+  [[nodiscard]] std::int64_t last_ns() const { return last_ns_; }
 
  private:
+  PhriClock* clock_ = nullptr;
+  std::int64_t last_ns_ = 0;
   const trajectory::phri::Task* task_ = nullptr;
   trajectory::phri::TaskParams sigma_ = trajectory::phri::TaskParams::Zero();
   trajectory::phri::TaskPoint point_{};
@@ -216,6 +237,8 @@ class VirtualConstraintController {
   [[nodiscard]] const PhriCounters& counters() const { return counters_; }
   [[nodiscard]] const trajectory::phri::DeviationMetric& metric() const { return metric_; }
   [[nodiscard]] const models::lwr4::Model& model() const { return model_; }
+  /// Measure the nearest-pose search of every step with `clock` (PhriCommand::nearest_ns).
+  void set_clock(PhriClock* clock) { tracker_.set_clock(clock); }
 
  private:
   models::lwr4::Model model_;

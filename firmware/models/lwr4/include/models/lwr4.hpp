@@ -71,6 +71,10 @@ struct Model {
   math::Pose tool{};                                 ///< tool centre point in the flange frame
   double payload_mass = 0.0;                         ///< extra mass carried by the flange [kg]
   math::Vec3 payload_com = math::Vec3::Zero();       ///< its centre of mass in the flange frame [m]
+  /// Reflected rotor inertia of each drive (motor through its gear), added to the diagonal of
+  /// M(q) [kg m^2]; zero in make_lwr4_model() (the link model alone), set by an image that
+  /// knows its drives (firmware/apps/lwr).
+  JointVector rotor_inertia = JointVector::Zero();
 };
 
 /// The LWR4+ with the figures above and no tool (the tool centre point is the flange).
@@ -102,7 +106,7 @@ void tool_jacobian(const Data& data, Jacobian& jac);
 [[nodiscard]] JointVector gravity_torque(const Model& model, Data& data, const JointVector& q);
 
 /// Joint-space inertia M(q) = sum_i m_i Jv_i^T Jv_i + Jw_i^T R_i I_i R_i^T Jw_i (payload as a
-/// point mass). Runs forward_kinematics() itself.
+/// point mass) + diag(rotor_inertia). Runs forward_kinematics() itself.
 void mass_matrix(const Model& model, Data& data, const JointVector& q, JointMatrix& m);
 
 /// Potential energy U(q) relative to the base height [J]. Runs forward_kinematics() itself.
