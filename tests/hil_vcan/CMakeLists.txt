@@ -97,6 +97,7 @@ add_test(NAME hil_vcan_vm
           --bin ${PROJECT_BINARY_DIR}
           --work ${CMAKE_CURRENT_BINARY_DIR}/work
           --canlog-static $<TARGET_FILE:canlog-static>
+          --vm-cache ${PROJECT_BINARY_DIR}/vcan-vm-cache
           ${_args})
 set_tests_properties(hil_vcan_vm PROPERTIES
   LABELS vcan

@@ -2,7 +2,7 @@
 """HIL over real SocketCAN: lockstep scenarios of tools/hil over socketcan:vcan0 inside Debian's
 kernel under qemu (tools/vcan-vm), against the same scenarios over the user-space bus on the host.
 
-    hil_vcan_test.py --bin BUILD_DIR --work DIR --canlog-static FILE
+    hil_vcan_test.py --bin BUILD_DIR --work DIR --canlog-static FILE [--vm-cache DIR]
                      --scenario NAME:PLANT:FIRMWARE:PLANT_STATIC:FIRMWARE_STATIC[:OPTIONS] ...
 
 OPTIONS: further `tools/hil run` options of that scenario, e.g. "--duration 2" (a run under
@@ -362,6 +362,7 @@ def main():
     ap.add_argument("--canlog-static", required=True)
     ap.add_argument("--scenario", action="append", required=True,
                     metavar="NAME:PLANT:FIRMWARE:PLANT_STATIC:FIRMWARE_STATIC[:OPTIONS]")
+    ap.add_argument("--vm-cache", help="run-vcan-vm.sh --cache (the unpacked kernel image)")
     ap.add_argument("--vm-timeout", type=float,
                     help="limit of the VM run (default 60 s + 120 s per scenario)")
     args = ap.parse_args()
@@ -488,7 +489,7 @@ def main():
     vm_timeout = args.vm_timeout or 60.0 + 120.0 * len(ready)
     cmd = ["bash", VM, "--work-dir", os.path.join(work, "vm"), "--share", share,
            "--timeout", "%g" % vm_timeout, "--env", "RUN_TIMEOUT_S=%d" % 110,
-           "--script", GUEST_SCRIPT]
+           "--script", GUEST_SCRIPT] + (["--cache", args.vm_cache] if args.vm_cache else [])
     for c in copies:
         cmd += ["--copy", c]
     print("$ " + " ".join(cmd), flush=True)

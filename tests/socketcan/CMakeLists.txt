@@ -39,6 +39,7 @@ if(NOT MC_SANITIZE)
     add_test(NAME socketcan_vcan_vm
       COMMAND bash ${PROJECT_SOURCE_DIR}/tools/vcan-vm/run-vcan-vm.sh
               --work-dir ${CMAKE_CURRENT_BINARY_DIR}/vcan-vm
+              --cache ${PROJECT_BINARY_DIR}/vcan-vm-cache
               $<TARGET_FILE:test_socketcan_static>)
     set_tests_properties(socketcan_vcan_vm PROPERTIES
       LABELS vcan

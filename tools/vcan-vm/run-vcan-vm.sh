@@ -21,6 +21,8 @@
 #   --share DIR       the host directory DIR appears read-write as /share in the guest (9p over
 #                     virtio): inputs for the scripts and the way results come back
 #   --memory MIB      guest memory (default 512)
+#   --cache DIR       where the kernel image unpacked for booting is kept between runs (default:
+#                     the work directory; runs sharing DIR unpack it once, under a lock)
 #
 # What it does: installs qemu-system-x86, linux-image-amd64, busybox-static and cpio when missing
 # (as root; otherwise names them and skips), builds an initramfs from busybox-static, the four CAN
@@ -58,6 +60,7 @@ copies=()
 scripts=()
 share=""
 memory=512
+cache=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --work-dir) work_dir=${2:?--work-dir needs a directory}; shift 2 ;;
@@ -71,6 +74,7 @@ while [ $# -gt 0 ]; do
     --copy) copies+=("${2:?--copy needs a file}"); shift 2 ;;
     --script) scripts+=("${2:?--script needs a file}"); shift 2 ;;
     --share) share=${2:?--share needs a directory}; shift 2 ;;
+    --cache) cache=${2:?--cache needs a directory}; shift 2 ;;
     --memory)
       [[ ${2:-} =~ ^[0-9]+$ ]] || die "--memory needs MiB"
       memory=$2; shift 2 ;;
@@ -271,8 +275,12 @@ initrd=$work_dir/initramfs.cpio
 # A kernel built with CONFIG_PVH boots from the uncompressed ELF image just as well (qemu's PVH
 # entry): unpack it here once per kernel version, else boot the bzImage.
 boot_kernel=$kernel
-vmlinux=$work_dir/vmlinux-$kver
+cache=${cache:-$work_dir}
+mkdir -p "$cache" || die "cannot create $cache"
+vmlinux=$(cd "$cache" && pwd)/vmlinux-$kver
 if grep -q '^CONFIG_PVH=y' "/boot/config-$kver" 2>/dev/null; then
+  exec 9>"$vmlinux.lock"
+  command -v flock >/dev/null 2>&1 && flock 9
   if [ ! -s "$vmlinux" ] || [ "$vmlinux" -ot "$kernel" ]; then
     python3 - "$kernel" "$vmlinux.tmp" <<'PY' 2>/dev/null && mv "$vmlinux.tmp" "$vmlinux"
 import lzma, sys
@@ -287,6 +295,7 @@ open(sys.argv[2], "wb").write(elf)
 PY
     rm -f "$vmlinux.tmp"
   fi
+  exec 9>&-
   [ -s "$vmlinux" ] && boot_kernel=$vmlinux
 fi
 say "kernel $boot_kernel, initramfs $(du -k "$initrd" | cut -f1) KiB, binaries: ${test_names[*]:-none};" \
