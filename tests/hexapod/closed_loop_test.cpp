@@ -35,7 +35,8 @@ struct Result {
   bool finite = true;
 };
 
-Result run(Law law, TaskKind kind, double duration, double settle_s, double kis_scale = 1.0) {
+Result run(Law law, TaskKind kind, double duration, double settle_s, double kis_scale = 1.0,
+           double eps_scale = 1.0, bool bus_delay = false) {
   TaskSpec spec;
   spec.kind = kind;
   NominalModel nom;
@@ -43,8 +44,10 @@ Result run(Law law, TaskKind kind, double duration, double settle_s, double kis_
   nom.pf_bar = 0.5 * hm::friction_parameters(hm::FrictionModel{});
   LawGains gains;
   for (double& k : gains.ki_sm) k *= kis_scale;
+  for (double& e : gains.eps) e *= eps_scale;
   HexapodController c(law, gains, nom, HexapodTrajectory(spec));
   hexsim::SimHexapod sim;
+  sim.one_cycle_delay = bus_delay;
   double q[6], qd[6] = {}, eff[6] = {}, effort[6] = {}, tel[24] = {};
   bool fresh[6] = {true, true, true, true, true, true};
   Result r;
@@ -154,6 +157,31 @@ TEST(HexClosedLoopOffset, Table2KiReadAsThousandsMakesPsmPrimeUnstable) {
   EXPECT_LT(psm.rms_norm, 1e-4);
   EXPECT_GT(prime.rms_norm, 1e-3);
   EXPECT_GT(prime.rms_norm, 20 * psm.rms_norm);
+}
+
+TEST(HexClosedLoopBus, OnePeriodCommandLatency) {
+  // Over the bus a command takes effect one period late (latched at the next SYNC). With that
+  // latency Table 2's P-SM oscillates (its in-layer gains rho_k / eps_k on the dry-friction
+  // entries, some 600-900 N s/m per strut on top of K_D, lose their phase margin); with epsilon
+  // doubled (the image's default controller.eps_scale = 2) the ordering of Fig. 4 holds again.
+  // P-SM' (epsilon / 4) stays unstable with the latency: reported.
+  for (const TaskKind kind : {TaskKind::kCircle, TaskKind::kSquare}) {
+    const char* name = kind == TaskKind::kCircle ? "circle +T" : "square +T";
+    const Result cf = run(Law::kCfFf, kind, 1.2, 0.5, 1.0, 1.0, true);
+    const Result pff = run(Law::kPFf, kind, 1.2, 0.5, 1.0, 1.0, true);
+    const Result psm1 = run(Law::kPSm, kind, 1.2, 0.5, 1.0, 1.0, true);
+    const Result psm2 = run(Law::kPSm, kind, 1.2, 0.5, 1.0, 2.0, true);
+    const Result prime2 = run(Law::kPSmPrime, kind, 1.2, 0.5, 1.0, 2.0, true);
+    report(name, Law::kCfFf, cf);
+    report(name, Law::kPFf, pff);
+    report(name, Law::kPSm, psm1);
+    report("  eps x2", Law::kPSm, psm2);
+    report("  eps x2", Law::kPSmPrime, prime2);
+    EXPECT_GT(cf.rms_norm, pff.rms_norm) << name;
+    EXPECT_GT(pff.rms_norm, psm2.rms_norm) << name;
+    EXPECT_GT(psm1.observer_rms, 2 * psm2.observer_rms) << name;  // the oscillation
+    EXPECT_GT(prime2.rms_norm, 3 * psm2.rms_norm) << name;
+  }
 }
 
 }  // namespace

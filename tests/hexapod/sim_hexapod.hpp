@@ -27,6 +27,11 @@ struct SimHexapod {
   std::normal_distribution<double> noise{0.0, 1.0};
   hm::Vec6 q_true = hm::Vec6::Zero();
   hm::Vec6 qd_true = hm::Vec6::Zero();
+  /// Commands take effect one period late when true (as over the bus: a command computed in
+  /// cycle k is latched by the drives at SYNC k+1); false: at once, as on the seed's single
+  /// controller board.
+  bool one_cycle_delay = false;
+  hm::Vec6 pending = hm::Vec6::Zero();
 
   SimHexapod() {
     s.x.o = hm::Vec3(0, 0, 0.45);
@@ -51,6 +56,11 @@ struct SimHexapod {
 
   void step(const hm::Vec6& q_cmd, double period) {
     hm::Vec6 q = q_cmd.cwiseMax(-force_limit).cwiseMin(force_limit);
+    if (one_cycle_delay) {
+      const hm::Vec6 now = pending;
+      pending = q;
+      q = now;
+    }
     const double dt = period / substeps;
     hm::Evaluation ev;
     hm::RigidRegressor w;
