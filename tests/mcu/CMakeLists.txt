@@ -50,3 +50,19 @@ mc_add_gtest(NAME mcu_golden_host_test
   SOURCES golden_host_test.cpp
   LIBS mcu_golden_cases
   LABELS unit mcu)
+
+# Fixed-point tangential PD against double (host), and on the targets (the Cortex-M3 has no FPU).
+mc_add_gtest(NAME mcu_fixed_point_host_test
+  SOURCES tangential_pd_q_test.cpp
+  LIBS fw_fixed_control mcu_golden_cases
+  LABELS unit mcu)
+foreach(preset cortex-m3 cortex-m7 cortex-m4f)
+  mc_mcu_run_command(cmd ${preset} mcu_fixed_tangential_pd)
+  add_test(NAME mcu.${preset}.fixed_point.tangential_pd COMMAND ${cmd})
+  set_tests_properties(mcu.${preset}.fixed_point.tangential_pd PROPERTIES LABELS "mcu"
+    SKIP_RETURN_CODE 77 TIMEOUT 600
+    PASS_REGULAR_EXPRESSION "fixed-point tangential-pd [^\n]*: PASS.*exit status 0")
+endforeach()
+mc_mcu_run_command(cmd cortex-m3 mcu_selftest)
+add_test(NAME mcu.cortex-m3.selftest COMMAND ${cmd})
+set_tests_properties(mcu.cortex-m3.selftest PROPERTIES LABELS "mcu" SKIP_RETURN_CODE 77 TIMEOUT 600)

@@ -394,13 +394,22 @@ template <typename R, typename A, typename B>
   using RInt = typename R::raw_type;
   QResult<R> r;
   const bool negative = (a.raw < 0) != (b.raw < 0);
-  const detail::U128 p = detail::mul_u64(detail::magnitude(a.raw), detail::magnitude(b.raw));
   const int shift = A::kFracBits + B::kFracBits - R::kFracBits;
   std::uint64_t mag = 0;
-  if (shift >= 0) {
-    mag = detail::shr_round_narrow(p, shift);
+  if constexpr (sizeof(typename A::raw_type) == 4 && sizeof(typename B::raw_type) == 4) {
+    // Two 32-bit operands: the exact product fits 64 bits (|a b| <= 2^62, one SMULL on a
+    // Cortex-M), and shift <= 62; same result as the 128-bit path below, much cheaper on 32-bit
+    // targets.
+    const std::int64_t p64 = static_cast<std::int64_t>(a.raw) * static_cast<std::int64_t>(b.raw);
+    const std::uint64_t m = detail::magnitude(p64);
+    mag = shift >= 0 ? detail::shr_round(m, shift) : detail::shl_sat(m, -shift);
   } else {
-    mag = p.hi != 0U ? std::numeric_limits<std::uint64_t>::max() : detail::shl_sat(p.lo, -shift);
+    const detail::U128 p = detail::mul_u64(detail::magnitude(a.raw), detail::magnitude(b.raw));
+    if (shift >= 0) {
+      mag = detail::shr_round_narrow(p, shift);
+    } else {
+      mag = p.hi != 0U ? std::numeric_limits<std::uint64_t>::max() : detail::shl_sat(p.lo, -shift);
+    }
   }
   r.value.raw = detail::pack<RInt>(negative, mag, r.flags);
   return r;
