@@ -105,12 +105,12 @@ void ImpedanceEsController::reset(const Eigen::Vector2d& q0, const Eigen::Vector
 }
 
 Eigen::Vector2d ImpedanceEsController::step(const Eigen::Vector2d& q, const Eigen::Vector2d& qd,
-                                            double dt) {
+                                            double dt, const Eigen::Vector2d* applied) {
   const Arm2Model<double>& m = p_.model;
   // Observer (18)-(19): one step over the last period, with that period's state and torque.
   if (have_prev_) {
     obs_.step(mass_matrix(m, q_prev_), coriolis_matrix(m, q_prev_, qd_prev_), gravity(m, q_prev_),
-              qd_prev_, tau_prev_, dt);
+              qd_prev_, applied != nullptr ? *applied : tau_prev_, dt);
   }
   // Lambda = l I: the extremum-seeking gain with its probe, or the fixed l0.
   ell_ = mode_ == Mode::kEs ? es_.applied() : p_.ell0;
@@ -195,11 +195,19 @@ void ImpedanceEsController::idle(const runtime::ControlInput& in, std::span<doub
   copy_out(tel_, telemetry);
 }
 
-void ImpedanceEsController::start(const runtime::ControlInput& in) { reset(vec(in.q), vec(in.qd)); }
+void ImpedanceEsController::start(const runtime::ControlInput& in) {
+  reset(vec(in.q), vec(in.qd));
+  effort_prev_ = vec(in.effort);
+}
 
 void ImpedanceEsController::update(const runtime::ControlInput& in, runtime::ControlOutput& out) {
   if (in.q.size() < 2 || in.qd.size() < 2 || out.effort.size() < 2) return;
-  const Eigen::Vector2d tau = step(vec(in.q), vec(in.qd), in.period_s);
+  // The torque over the last period: the mean of the drives' reports at its two ends.
+  const Eigen::Vector2d effort = vec(in.effort);
+  const Eigen::Vector2d applied = 0.5 * (effort + effort_prev_);
+  effort_prev_ = effort;
+  const Eigen::Vector2d tau =
+      step(vec(in.q), vec(in.qd), in.period_s, in.effort.size() >= 2 ? &applied : nullptr);
   out.effort[0] = tau[0];
   out.effort[1] = tau[1];
   copy_out(tel_, out.telemetry);

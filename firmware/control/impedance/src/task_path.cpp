@@ -26,16 +26,35 @@ PathPoint task_point(const TaskGeometry& g, double u) {
       break;
     }
     case TaskShape::kTriangle: {
-      // inner triangle at depth delta: inradius R/2 - delta, circumradius R - 2 delta
-      const double rin = g.size - 2.0 * delta;
+      // rounded prism: core triangle of circumradius R (vertices v_k at 210 + 120 k degrees)
+      // grown by the corner radius rho; the path at depth delta runs at r = rho - delta from the
+      // core: three edges of length R sqrt 3 shifted by r along their outward normals (at
+      // 270 + 120 k degrees) and three arcs of radius r (120 degrees each) about the vertices,
+      // at constant speed along the perimeter
+      const double r = g.corner_radius - delta;
+      const double len = g.size * std::sqrt(3.0);
+      const double perim = 3.0 * len + 2.0 * kPi * r;
+      double s = u * perim;
       const double a0 = 210.0 * kPi / 180.0;
-      const double s = 3.0 * u;
-      const int i = static_cast<int>(std::floor(s)) % 3;
-      const double f = s - std::floor(s);
-      const Eigen::Vector2d v0 = g.center + rin * unit(a0 + 2.0 * kPi / 3.0 * i);
-      const Eigen::Vector2d v1 = g.center + rin * unit(a0 + 2.0 * kPi / 3.0 * (i + 1));
-      pt.p = v0 + f * (v1 - v0);
-      pt.n = (0.5 * (v0 + v1) - g.center).normalized();
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector2d v0 = g.center + g.size * unit(a0 + 2.0 * kPi / 3.0 * k);
+        const Eigen::Vector2d v1 = g.center + g.size * unit(a0 + 2.0 * kPi / 3.0 * (k + 1));
+        const double na = (270.0 + 120.0 * k) * kPi / 180.0;
+        if (s <= len) {
+          pt.n = unit(na);
+          pt.p = v0 + r * pt.n + (s / len) * (v1 - v0);
+          return pt;
+        }
+        s -= len;
+        const double arc = 2.0 * kPi / 3.0 * r;
+        if (s <= arc || k == 2) {
+          const double phi = na + (r > 0.0 ? s / r : 0.0);
+          pt.n = unit(phi);
+          pt.p = v1 + r * pt.n;
+          return pt;
+        }
+        s -= arc;
+      }
       break;
     }
     case TaskShape::kSine: {

@@ -12,7 +12,10 @@
 //
 // Discretisation: explicit Euler of y over the control period with the state, model terms and
 // applied torque of the previous sample; stable while dt lambda_max(B) = dt / (l lambda_min(M))
-// < 2. When l changes between samples (extremum seeking), y is re-based so that w_hat stays
+// < 2 (l above some 7e-4 on seed 002's arm at 1 kHz). A semi-implicit step (stable for any l)
+// was tried and left out: over the bus the closed loop, with its one-period command delay,
+// loses stability already below l = 1e-3, and at l = 2e-3 the explicit step tracked better.
+// When l changes between samples (extremum seeking), y is re-based so that w_hat stays
 // continuous (y = w_hat - qd / l_new): (18) is written for a constant Lambda.
 #pragma once
 

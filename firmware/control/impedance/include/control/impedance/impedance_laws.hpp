@@ -69,10 +69,10 @@ struct ImpedanceParams {
   /// (15): w_force in [c2 - c1, c2 + c1]; joint stiffness of (16) w_force P_d [N m/rad].
   ForceWeight<double> force_weight{1e5, 2e5, 1e4, 1.0};
 
-  /// l at start [s/(kg m^2)] ("from historical data": the minimum of J over fixed-l runs of the
-  /// circle task in tests/impedance lies near 0.001 to 0.002; below 7e-4 the Euler observer
-  /// loses stability at 1 kHz).
-  double ell0 = 0.002;
+  /// l at start [s/(kg m^2)] ("from historical data": fixed-l runs of the circle and triangle
+  /// tasks over the bus track best near 1.5e-3; at 1e-3 the loop with the bus's one-period
+  /// command delay is already worse, below 7e-4 the Euler observer itself is unstable at 1 kHz).
+  double ell0 = 0.0015;
   EsParams<double> es{1e-4, 2.0 * 3.14159265358979323846 * 5.0, 5.0, 10.0, -1000.0, 1e-3, 0.02};
   std::size_t cost_window = 100;  ///< samples of the window of (14)-(15)
   /// lambda of (14): the tracking term is in deg^2 (about 1e-5), the force term in N^2 (about
@@ -148,8 +148,14 @@ class ImpedanceEsController final : public runtime::ControlLaw {
   enum class Mode { kEs, kFixed };
   ImpedanceEsController(const ImpedanceParams& p, Mode mode);
 
-  /// The law alone at (q, qd) with period dt; returns the torque.
-  Eigen::Vector2d step(const Eigen::Vector2d& q, const Eigen::Vector2d& qd, double dt);
+  /// The law alone at (q, qd) with period dt; returns the torque. `applied` (may be null) is
+  /// the torque that acted on the arm over the last period, for the observer; without it the
+  /// observer takes the law's previous command (right when a command acts at once, as in the
+  /// unit tests' loop). On the bus a command acts from the next SYNC on, through the drive's
+  /// torque response: update() passes the mean of the efforts the drives reported at the two
+  /// ends of the period.
+  Eigen::Vector2d step(const Eigen::Vector2d& q, const Eigen::Vector2d& qd, double dt,
+                       const Eigen::Vector2d* applied = nullptr);
   void reset(const Eigen::Vector2d& q0, const Eigen::Vector2d& qd0);
 
   [[nodiscard]] const Eigen::Vector2d& w_hat() const { return w_hat_; }
@@ -180,6 +186,7 @@ class ImpedanceEsController final : public runtime::ControlLaw {
   Eigen::Vector2d q_prev_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d qd_prev_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d tau_prev_ = Eigen::Vector2d::Zero();
+  Eigen::Vector2d effort_prev_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d w_hat_ = Eigen::Vector2d::Zero();
   bool have_prev_ = false;
   bool es_started_ = false;

@@ -2,8 +2,11 @@
 // surface and presses into it. The surface is the boundary of an obstacle in the arm's plane
 // (a thin stylus: only the tip touches):
 //   circle    a cylinder of radius R about c (Case 1, circular path);
-//   triangle  an equilateral triangular prism of circumradius R about c, vertices at 210, 330
-//             and 90 degrees (Case 2, triangular path);
+//   triangle  an equilateral triangular prism with rounded edges: the core triangle of
+//             circumradius R about c (vertices at 210, 330 and 90 degrees) grown by the corner
+//             radius rho (Case 2, the paper's "triangular circle" path; with sharp corners the
+//             path at depth delta would have velocity jumps that no truncated Fourier series of
+//             (2) follows);
 //   sine      a corrugated floor y = c_y + A sin(2 pi (x - c_x) / lambda), obstacle below it; the
 //             tip sweeps x = c_x + X sin(2 pi t / T) (Case 3, sinusoidal path).
 // With the surface's stiffness K_e, the desired tip path is the surface moved into the obstacle
@@ -27,7 +30,8 @@ enum class TaskShape : int { kCircle = 1, kTriangle = 2, kSine = 3 };
 struct TaskGeometry {
   TaskShape shape = TaskShape::kCircle;
   Eigen::Vector2d center{0.6, 0.0};  ///< c [m]
-  double size = 0.12;                ///< R (circle, triangle circumradius) or A (sine) [m]
+  double size = 0.12;                ///< R (circle, core triangle circumradius) or A (sine) [m]
+  double corner_radius = 0.03;       ///< rho of the rounded triangle [m] (> F_d / K_e)
   double wavelength = 0.25;          ///< lambda of the sine floor [m]
   double travel = 0.12;              ///< X of the sine sweep [m]
   double period_s = 2.0;             ///< T: one lap (circle, triangle) or one sweep (sine)
