@@ -14,6 +14,7 @@
 #include <span>
 
 #include "drive_model.hpp"
+#include "force_sensor_frame.hpp"
 #include "hal_linux/posix_clock.hpp"
 #include "plant/drive_node.hpp"
 #include "protocol/canopen.hpp"
@@ -35,6 +36,15 @@ constexpr int kLoggedWaitProblems = 20;                 // then only counted (su
 const char* const kHeader =
     "cycle,t_s,q1,q2,qd1,qd2,tau1_applied,tau2_applied,tau1_actual,tau2_actual,x_ee,y_ee,state1,"
     "state2";
+const char* const kContactColumns = ",fx,fy,fn,depth,fs_x,fs_y";
+
+Eigen::Matrix2d tip_jacobian(const plant::Arm2Params& a, const Eigen::Vector2d& q) {
+  const double s1 = std::sin(q[0]), c1 = std::cos(q[0]);
+  const double s12 = std::sin(q[0] + q[1]), c12 = std::cos(q[0] + q[1]);
+  Eigen::Matrix2d J;
+  J << -a.l1 * s1 - a.l2 * s12, -a.l2 * s12, a.l1 * c1 + a.l2 * c12, a.l2 * c12;
+  return J;
+}
 
 void sleep_ns(std::int64_t ns) {
   timespec ts{};
@@ -74,6 +84,8 @@ class Plant {
         node_(bus_, drive_config(c), log),
         encoder_(c.encoder_bits),
         rng_(c.seed),
+        sensor_rng_(c.seed ^ 0x9E3779B97F4A7C15ULL),
+        contact_on_(c.contact.shape != 0),
         period_ns_(std::llround(c.period_s * 1e9)),
         deadline_ns_(std::llround(c.command_deadline_s * 1e9)),
         guard_ns_(std::llround(c.lockstep_guard_s * 1e9)),
@@ -84,7 +96,7 @@ class Plant {
   }
 
   int run() {
-    if (gt_ != nullptr) std::fprintf(gt_, "%s\n", kHeader);
+    if (gt_ != nullptr) std::fprintf(gt_, "%s%s\n", kHeader, contact_on_ ? kContactColumns : "");
     node_.power_on(cfg_.lockstep ? bus_now(0) : hal_linux::monotonic_ns());
     {
       hal::LogLine<200> l;
@@ -193,7 +205,8 @@ class Plant {
     const auto n = std::max<long long>(1, std::llround(std::ceil(interval / cfg_.dt - 1e-9)));
     const double h = interval / static_cast<double>(n);
     for (long long s = 0; s < n; ++s) {
-      const Eigen::Vector2d tau(torque_[0].step(setpoint_[0], h), torque_[1].step(setpoint_[1], h));
+      Eigen::Vector2d tau(torque_[0].step(setpoint_[0], h), torque_[1].step(setpoint_[1], h));
+      if (contact_on_) tau += contact_torque();  // held over the step, like the drive torque
       (void)plant::step(cfg_.arm, state_, tau, h);
     }
   }
@@ -219,19 +232,54 @@ class Plant {
     }
     have_sample_ = true;
     ++stats_.cycles;
+    if (contact_on_) {
+      contact_ = contact_at_state();
+      sensor_.fx = contact_.f[0];
+      sensor_.fy = contact_.f[1];
+      if (cfg_.contact.sensor_noise_n > 0.0) {
+        sensor_.fx += cfg_.contact.sensor_noise_n * sensor_normal_(sensor_rng_);
+        sensor_.fy += cfg_.contact.sensor_noise_n * sensor_normal_(sensor_rng_);
+      }
+      sensor_.contact = contact_.depth > 0.0;
+    }
     if (gt_ != nullptr) {
       const Eigen::Vector2d ee = plant::end_effector_position(cfg_.arm, state_.q);
       std::fprintf(gt_,
                    "%" PRIu64
-                   ",%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%d,%d\n",
+                   ",%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%d,%d",
                    cycle, t_s, state_.q[0], state_.q[1], state_.qd[0], state_.qd[1], setpoint_[0],
                    setpoint_[1], actual_[0], actual_[1], ee[0], ee[1],
                    static_cast<int>(node_.state_machine(0).state()),
                    static_cast<int>(node_.state_machine(1).state()));
+      if (contact_on_) {
+        std::fprintf(gt_, ",%.12g,%.12g,%.12g,%.12g,%.12g,%.12g", contact_.f[0], contact_.f[1],
+                     contact_.normal, contact_.depth, sensor_.fx, sensor_.fy);
+      }
+      std::fputc('\n', gt_);
     }
   }
 
-  void publish() { node_.publish_feedback(position_, velocity_, actual_); }
+  /// Contact force at the current state (contact_surface.hpp).
+  ContactForce contact_at_state() const {
+    const Eigen::Vector2d p = plant::end_effector_position(cfg_.arm, state_.q);
+    const Eigen::Vector2d v = tip_jacobian(cfg_.arm, state_.q) * state_.qd;
+    return contact_force(cfg_.contact, p, v);
+  }
+  /// J^T F: the joint torque of the contact force at the current state.
+  Eigen::Vector2d contact_torque() const {
+    return tip_jacobian(cfg_.arm, state_.q).transpose() * contact_at_state().f;
+  }
+
+  /// The force-sensor frame (contact on only), then the drives' feedback.
+  void publish() {
+    if (contact_on_) {
+      hal::CanFrame f;
+      force_sensor::encode(sensor_, f);
+      sensor_.counter = static_cast<std::uint8_t>((sensor_.counter + 1U) & 0x0FU);
+      if (bus_.send(f) != hal::CanStatus::kOk) ++sensor_send_failures_;
+    }
+    node_.publish_feedback(position_, velocity_, actual_);
+  }
 
   void send_sync() {
     hal::CanFrame f;
@@ -523,6 +571,12 @@ class Plant {
   Encoder encoder_;
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
+  std::mt19937_64 sensor_rng_;
+  std::normal_distribution<double> sensor_normal_{0.0, 1.0};
+  bool contact_on_;
+  ContactForce contact_{};
+  force_sensor::Reading sensor_{};
+  std::uint64_t sensor_send_failures_ = 0;
   plant::Arm2State state_{};
 
   std::array<double, kAxes> setpoint_{};  ///< torque setpoints latched for the current interval
@@ -550,6 +604,7 @@ class Plant {
 }  // namespace
 
 const char* ground_truth_header() { return kHeader; }
+const char* ground_truth_contact_columns() { return kContactColumns; }
 
 int run(const Config& config, hal_linux::BusSelection& bus, hal::LogSink& log,
         std::FILE* ground_truth, const std::atomic<bool>& stop, Stats& stats) {

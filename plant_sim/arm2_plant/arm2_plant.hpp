@@ -69,6 +69,7 @@
 
 #include <Eigen/Core>
 
+#include "contact_surface.hpp"
 #include "hal/log.hpp"
 #include "hal_linux/bus_factory.hpp"
 #include "plant/arm2.hpp"
@@ -97,6 +98,10 @@ struct Config {
   std::uint32_t quick_stop_cycles = 10;
   bool fd_feedback = false;
   std::int64_t heartbeat_period_ns = 100'000'000;
+
+  /// Compliant surface and force-sensor node (contact_surface.hpp, force_sensor_frame.hpp);
+  /// shape 0 (the default): no contact, no sensor frame, the ground truth as without it.
+  ContactConfig contact{};
 };
 
 struct Stats {
@@ -115,7 +120,10 @@ struct Stats {
 int run(const Config& config, hal_linux::BusSelection& bus, hal::LogSink& log,
         std::FILE* ground_truth, const std::atomic<bool>& stop, Stats& stats);
 
-/// The ground-truth CSV header line (without newline).
+/// The ground-truth CSV header line (without newline); with the contact on, the columns
+/// fx,fy,fn,depth,fs_x,fs_y follow (force on the tip, its normal part, penetration depth, the
+/// sensor's reading sent this cycle).
 [[nodiscard]] const char* ground_truth_header();
+[[nodiscard]] const char* ground_truth_contact_columns();
 
 }  // namespace arm2_plant

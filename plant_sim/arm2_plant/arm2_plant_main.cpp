@@ -22,6 +22,7 @@
 //                 previous interval), columns
 //                 cycle,t_s,q1,q2,qd1,qd2,tau1_applied,tau2_applied,tau1_actual,tau2_actual,
 //                 x_ee,y_ee,state1,state2
+//                 and, with plant.contact != 0 only, fx,fy,fn,depth,fs_x,fs_y
 //                 q, qd: true joint state [rad, rad/s]; tau_applied: the drive's torque setpoint
 //                 latched at t_k for [t_k, t_k+1) after the effort limit (0 with torque off);
 //                 tau_actual: the torque acting at t_k (output of the first-order response);
@@ -49,6 +50,11 @@
 //     them (lockstep: exactly plant.period_s; real time: the measured SYNC interval); 0 in the
 //     first cycle;
 //   - effort in the feedback: the actual torque tau_actual.
+//   - force sensor (plant.contact != 0 only): the force on the tip of the compliant surface
+//     (contact_surface.hpp) at t_k plus optional seeded Gaussian noise (its own generator,
+//     seeded from --seed, so the position noise draws are the same as without it), sent as the
+//     frame of firmware/apps/arm2_impedance/force_sensor_frame.hpp (id 0x1A0) after SYNC and
+//     before the drives' feedback.
 // Heartbeats: every drive produces one every 100 ms on the plant's time base.
 //
 // Exit status: 0 the run ended normally (every drive stopped by NMT, or the duration ran out);
@@ -119,6 +125,32 @@ const hal::ParamSpec kParams[] = {
     {"drive.quick_stop_cycles", "count", 10, 0, 100000, true, "quick stop ramp length"},
     {"drive.fd_feedback", "bool", 0, 0, 1, true,
      "1: one CAN FD feedback frame per drive (0x380+n) instead of two classical ones"},
+    // Links that are not uniform rods (seed 002's arm); 0 keeps the uniform-rod value.
+    {"plant.lc1", "m", 0.0, 0.0, 10.0, false,
+     "joint 1 to the centre of mass of link 1 (0: l1 / 2, uniform rod)"},
+    {"plant.lc2", "m", 0.0, 0.0, 10.0, false,
+     "joint 2 to the centre of mass of link 2 (0: l2 / 2, uniform rod)"},
+    {"plant.i1", "kg*m^2", 0.0, 0.0, 1000.0, false,
+     "inertia of link 1 about its centre of mass (0: m1 l1^2 / 12, uniform rod)"},
+    {"plant.i2", "kg*m^2", 0.0, 0.0, 1000.0, false,
+     "inertia of link 2 about its centre of mass (0: m2 l2^2 / 12, uniform rod)"},
+    {"plant.g", "m/s^2", 9.81, 0.0, 100.0, false, "gravity"},
+    // Compliant surface at the tip and the force-sensor node (seed 002 scenarios).
+    {"plant.contact", "1", 0, 0, 3, true,
+     "compliant surface: 0 none (no sensor frame), 1 cylinder, 2 triangular prism, 3 sine floor"},
+    {"plant.contact.cx", "m", 0.6, -10.0, 10.0, false, "surface centre x (sine: phase origin)"},
+    {"plant.contact.cy", "m", 0.0, -10.0, 10.0, false, "surface centre y (sine: mean height)"},
+    {"plant.contact.size", "m", 0.12, 0.001, 10.0, false,
+     "cylinder radius, core triangle circumradius or sine amplitude"},
+    {"plant.contact.wavelength", "m", 0.25, 0.001, 100.0, false, "wavelength of the sine floor"},
+    {"plant.contact.corner_radius", "m", 0.03, 0.0, 10.0, false,
+     "rounding radius of the triangular prism's edges"},
+    {"plant.contact.stiffness", "N/m", 1e4, 0.0, 1e8, false, "surface stiffness K"},
+    {"plant.contact.damping", "N*s/m", 30.0, 0.0, 1e6, false, "surface damping D"},
+    {"plant.contact.friction", "1", 0.0, 0.0, 2.0, false,
+     "sliding friction coefficient at the tip"},
+    {"plant.contact.sensor_noise_N", "N", 0.0, 0.0, 100.0, false,
+     "std of the force sensor's Gaussian noise per component (seeded with --seed)"},
 };
 
 void usage(FILE* out) {
@@ -296,6 +328,20 @@ int main(int argc, char** argv) {
   cfg.progress = progress;
   cfg.arm =
       plant::Arm2Params::uniform_rods(p("plant.m1"), p("plant.m2"), p("plant.l1"), p("plant.l2"));
+  if (p("plant.lc1") > 0.0) cfg.arm.lc1 = p("plant.lc1");
+  if (p("plant.lc2") > 0.0) cfg.arm.lc2 = p("plant.lc2");
+  if (p("plant.i1") > 0.0) cfg.arm.i1 = p("plant.i1");
+  if (p("plant.i2") > 0.0) cfg.arm.i2 = p("plant.i2");
+  cfg.arm.g = p("plant.g");
+  cfg.contact.shape = static_cast<int>(p("plant.contact"));
+  cfg.contact.center = Eigen::Vector2d(p("plant.contact.cx"), p("plant.contact.cy"));
+  cfg.contact.size = p("plant.contact.size");
+  cfg.contact.wavelength = p("plant.contact.wavelength");
+  cfg.contact.corner_radius = p("plant.contact.corner_radius");
+  cfg.contact.stiffness = p("plant.contact.stiffness");
+  cfg.contact.damping = p("plant.contact.damping");
+  cfg.contact.friction = p("plant.contact.friction");
+  cfg.contact.sensor_noise_n = p("plant.contact.sensor_noise_N");
   cfg.arm.friction_enabled = p("plant.friction") != 0.0;
   cfg.arm.fc = Eigen::Vector2d(p("plant.fc1"), p("plant.fc2"));
   cfg.arm.fs = Eigen::Vector2d(p("plant.fs1"), p("plant.fs2"));
