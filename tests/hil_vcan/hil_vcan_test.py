@@ -9,8 +9,8 @@ OPTIONS: further `tools/hil run` options of that scenario, e.g. "--duration 2" (
 emulation takes about 3 to 15 ms of wall time per control cycle, depending on the host's load).
 
 Per scenario:
- 1. host run: `tools/hil run NAME OPTIONS --no-build --bin STANDIN --out ...` over the default private
-    user-space bus; STANDIN is a tree of small wrappers around the binaries of BUILD_DIR that
+ 1. host run: `tools/hil run NAME OPTIONS --no-build --bin STANDIN --out ...` over the default
+    private user-space bus; STANDIN is a tree of small wrappers around the binaries of BUILD_DIR that
     write down every command line the runner starts (by pid, which the runner's summary.json
     "processes" field names) and then exec the real binary;
  2. the runner's command lines for `--bus socketcan:vcan0`: the same command with the wrappers
@@ -34,7 +34,6 @@ reason is printed), 2 usage.
 import argparse
 import csv
 import json
-import math
 import os
 import re
 import shlex
@@ -132,7 +131,8 @@ def run_hil(scenario, standin, out, record_dir, extra=(), standin_mode=False, ti
     shutil.rmtree(out, ignore_errors=True)
     shutil.rmtree(record_dir, ignore_errors=True)
     os.makedirs(record_dir)
-    env = dict(os.environ, HIL_VCAN_RECORD=record_dir, HIL_VCAN_STANDIN="1" if standin_mode else "0")
+    env = dict(os.environ, HIL_VCAN_RECORD=record_dir,
+               HIL_VCAN_STANDIN="1" if standin_mode else "0")
     cmd = [HIL, "run", scenario, "--no-build", "--bin", standin, "--out", out, "--no-plots"] + \
         list(extra)
     print("$ " + " ".join(cmd), flush=True)
@@ -171,7 +171,8 @@ _CANDUMP = re.compile(r"^\((\d+)\.(\d{6})\) (\S+) ([0-9A-Fa-f]{3}|[0-9A-Fa-f]{8}
 
 
 def read_candump(path):
-    """[(t_s, iface, id, fd, brs, esi, data bytes)] of a candump -L file; other lines listed."""
+    """[(t_s, iface, id, extended, fd, brs, esi, rtr, data bytes)] of a candump -L file, and the
+    lines that are not frames."""
     frames, other = [], []
     with open(path) as f:
         for line in f:
@@ -181,10 +182,14 @@ def read_candump(path):
                 other.append(line)
                 continue
             fd = m.group(5).startswith("##")
-            flags = int(m.group(6), 16) if fd else 0
-            data = bytes.fromhex(m.group(7))
+            flags = int(m.group(6), 16) if fd else 0  # 4 (FDF) is set by newer kernels
+            rtr = m.group(5) == "#R"
+            if rtr and m.group(7):
+                other.append(line)
+                continue
             frames.append((int(m.group(1)) + int(m.group(2)) * 1e-6, m.group(3),
-                           int(m.group(4), 16), fd, bool(flags & 1), bool(flags & 2), data))
+                           int(m.group(4), 16), len(m.group(4)) == 8, fd, bool(flags & 1),
+                           bool(flags & 2), rtr, bytes.fromhex(m.group(7))))
     return frames, other
 
 
@@ -211,7 +216,8 @@ _SG = re.compile(r"^\s*SG_ (\w+) *: *(\d+)\|(\d+)@([01])([+-]) \(([^,]+),([^)]+)
 
 
 def read_dbc(path):
-    """id -> (message name, length, {signal name: Signal}) of the BO_ / SG_ lines."""
+    """(id, extended) -> (message name, length, {signal name: Signal}) of the BO_ / SG_ lines
+    (bit 31 of a BO_ id marks a 29-bit identifier)."""
     msgs = {}
     cur = None
     with open(path) as f:
@@ -219,7 +225,8 @@ def read_dbc(path):
             m = _BO.match(line)
             if m:
                 cur = (m.group(2), int(m.group(3)), {})
-                msgs[int(m.group(1)) & 0x1FFFFFFF] = cur
+                raw = int(m.group(1))
+                msgs[(raw & 0x1FFFFFFF, bool(raw & 0x80000000))] = cur
                 continue
             m = _SG.match(line)
             if m and cur is not None:
@@ -262,13 +269,13 @@ def decode_cycles(frames, dbc):
     by_name = {v[0]: k for k, v in dbc.items()}
     sync_id = by_name["SYNC"]
     cycles = []
-    for _, _, fid, fd, _, _, data in frames:
-        if fid == sync_id:
+    for _, _, fid, ext, _, _, _, rtr, data in frames:
+        if (fid, ext) == sync_id:
             cycles.append({})
             continue
-        if not cycles or fid not in dbc:
+        if not cycles or (fid, ext) not in dbc or rtr:
             continue
-        name, length, sigs = dbc[fid]
+        name, length, sigs = dbc[(fid, ext)]
         if len(data) != length:
             raise ValueError("frame 0x%X (%s) has %d bytes, the DBC says %d" %
                              (fid, name, len(data), length))
@@ -532,7 +539,8 @@ def main():
                   name, fws.get("status"), pls.get("status"), fws.get("cycles"),
                   fws.get("run_cycles"), fws.get("rejected_frames"),
                   fws.get("missed_feedback_cycles"), pls.get("missed_command_cycles")))
-        check(fws.get("cycles") == hs.get("cycles") and fws.get("run_cycles") == hs.get("run_cycles"),
+        check(fws.get("cycles") == hs.get("cycles") and
+              fws.get("run_cycles") == hs.get("run_cycles"),
               "%s: same cycle counts as on the host (%s / %s)" % (name, fws.get("cycles"),
                                                                    hs.get("cycles")))
         ran = {}
