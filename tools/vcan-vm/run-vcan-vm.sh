@@ -28,12 +28,14 @@
 # (as root; otherwise names them and skips), builds an initramfs from busybox-static, the four CAN
 # modules of the installed Debian kernel (can, can-raw, can-dev, vcan, and with --share those of
 # 9p over virtio: file paths from the package, never the running kernel's modinfo), the binaries
-# and the files of --copy and --script; boots it with
-# qemu-system-x86_64 -accel tcg; the guest creates vcan0 (mtu 72, up), vcan1 (mtu 16, up) and
-# vcan2 (down), runs every binary with MC_REQUIRE_VCAN=1 (GoogleTest's skips for a missing vcan
-# become failures), then every --script, and reports through isa-debug-exit. The console (serial)
-# output is printed and parsed here: the run passes only when every binary and script exited 0
-# and no GoogleTest test was skipped. Each one's output is also written to WORK_DIR/NAME.log.
+# and the files of --copy and --script; boots it with qemu-system-x86_64 -accel tcg (the kernel's
+# uncompressed image through its PVH entry when the kernel has one, else the bzImage, which would
+# spend seconds of emulated time unpacking itself); the guest creates vcan0 (mtu 72, up), vcan1
+# (mtu 16, up) and vcan2 (down), runs every binary with MC_REQUIRE_VCAN=1 (GoogleTest's skips for
+# a missing vcan become failures), then every --script, and reports through isa-debug-exit. The
+# console (serial) output is printed and parsed here: the run passes only when every binary and
+# script exited 0 and no GoogleTest test was skipped. Each one's output is also written to
+# WORK_DIR/NAME.log.
 #
 # Exit: 0 passed, 1 failed, 2 usage or setup error, 77 skipped (qemu or the kernel package cannot
 # be installed on this machine).
@@ -78,7 +80,7 @@ while [ $# -gt 0 ]; do
     --memory)
       [[ ${2:-} =~ ^[0-9]+$ ]] || die "--memory needs MiB"
       memory=$2; shift 2 ;;
-    -h | --help) sed -n '2,40p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h | --help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; exit 0 ;;
     --) shift; bins+=("$@"); break ;;
     -*) die "unknown option $1 (see --help)" ;;
     *) bins+=("$1"); shift ;;
