@@ -22,3 +22,11 @@ add_test(NAME bench.impedance
           --benchmark_out=${CMAKE_CURRENT_BINARY_DIR}/bench_impedance.json
           --benchmark_out_format=json)
 set_tests_properties(bench.impedance PROPERTIES LABELS bench TIMEOUT 300)
+
+# The plant's surfaces against the firmware's task paths, and the force-sensor frame.
+mc_add_gtest(NAME impedance_contact_test
+  SOURCES contact_test.cpp
+  LIBS fw_impedance fw_protocol hal_interface
+  LABELS unit impedance)
+target_include_directories(impedance_contact_test PRIVATE
+  ${PROJECT_SOURCE_DIR}/plant_sim/arm2_plant ${PROJECT_SOURCE_DIR}/firmware/apps/arm2_impedance)
