@@ -1,0 +1,90 @@
+// The LWR4+ plant process of seed 004: seven CiA 402 torque drives (nodes 1..7, plant::
+// DriveNode), the arm's mechanics on Orocos KDL (lwr_dynamics.hpp), the simulated human hand
+// and the cutting task's virtual sphere (human_model.hpp), and a force/torque sensor node that
+// sends the hand's wrench once per cycle (firmware/apps/lwr/include/lwr/ft_frame.hpp), on one
+// bus, in lockstep (the plant is the time master and SYNC producer) or in real time.
+//
+// The cycle is the arm2 plant's (plant_sim/arm2_plant/arm2_plant.hpp describes it in full:
+// latch at SYNC, sample, SYNC, feedback, wait for the commands with the same lockstep rules,
+// integrate the period), with 7 axes, the drive's first-order torque response and encoder of
+// plant_sim/arm2_plant/drive_model.hpp, and these additions:
+//   - sample: the F/T sensor reads the hand's wrench at t_k plus seeded Gaussian noise
+//     (ft.noise_force, ft.noise_torque; std per component), encodes it in the FtWrench frame
+//     (Q12.12 N, Q8.16 N m, saturation flagged) and sends it right after SYNC, before the drive
+//     feedback: the firmware has it when its feedback of cycle k is complete;
+//   - integrate: the period in equal steps of at most plant.dt (default 0.1 ms: 10 kHz); at the
+//     start of each step the hand's wrench and the sphere's force are evaluated from the state
+//     and held over the step (RK4 inside).
+// The F/T frame is a CAN FD frame: on a classical bus the plant refuses to start (status 2).
+//
+// Ground truth: one row per cycle (columns in lwr_plant_main.cpp).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+#include "hal/log.hpp"
+#include "hal_linux/bus_factory.hpp"
+#include "human_model.hpp"
+#include "lwr_dynamics.hpp"
+
+namespace lwr_plant {
+
+struct Config {
+  bool lockstep = true;
+  double duration_s = 5.0;
+  std::uint64_t seed = 0;
+  bool progress = false;
+
+  ArmParams arm = ArmParams::lwr4();
+  Vec7 q0 = Vec7::Zero();
+  double dt = 1e-4;
+  double period_s = 1e-3;
+  double command_deadline_s = 8e-4;
+  double lockstep_guard_s = 2.0;
+  double boot_guard_s = 10.0;
+
+  HumanParams human{};
+  SphereParams sphere{};
+  TaskGeometry geometry{};
+  double ft_noise_force = 0.05;    ///< N
+  double ft_noise_torque = 0.002;  ///< N m
+  double ft_range_force = 500.0;   ///< overload flag above this |F| [N]
+
+  double effort_limit = 176.0;         ///< N m (joints 1, 2; others below)
+  double effort_limit_wrist = 38.0;    ///< N m (joints 6, 7)
+  double effort_limit_middle = 100.0;  ///< N m (joints 3, 4, 5)
+  double torque_time_constant_s = 0.0;
+  int encoder_bits = 20;
+  double position_noise_rad = 0.0;
+  std::uint32_t watchdog_cycles = 10;
+  std::uint32_t quick_stop_cycles = 10;
+  bool fd_feedback = true;
+  std::int64_t heartbeat_period_ns = 100'000'000;
+};
+
+struct Stats {
+  std::string status = "ok";
+  std::uint64_t cycles = 0;
+  std::uint64_t watchdog_faults = 0;
+  std::uint64_t emcy_sent = 0;
+  std::uint64_t commands_rejected = 0;
+  std::uint64_t missed_command_cycles = 0;
+  std::uint64_t ft_frames = 0;
+  std::uint64_t ft_saturated = 0;
+  std::uint64_t hand_saturated_cycles = 0;
+  std::uint64_t limit_cycles = 0;
+  double energy_final_j = 0.0;
+  double energy_balance_error_j = 0.0;  ///< max |T + U + U_s - E0 - W_motor - W_hand + W_loss|
+  double hand_energy_abs_j = 0.0;       ///< int |v^T F_hand| dt
+  double max_hand_force_n = 0.0;
+};
+
+int run(const Config& config, hal_linux::BusSelection& bus, hal::LogSink& log,
+        std::FILE* ground_truth, const std::atomic<bool>& stop, Stats& stats);
+
+[[nodiscard]] const char* ground_truth_header();
+
+}  // namespace lwr_plant

@@ -1,0 +1,452 @@
+// lwr-plant: the plant simulator process of seed 004's KUKA LWR4+ - its seven drives (CANopen
+// nodes 1..7, CiA 402 cyclic synchronous torque), its mechanics (Orocos KDL, 10 kHz), a simulated
+// human hand on the tool, the cutting task's virtual sphere and a force/torque sensor node - on
+// one bus (lwr_plant.hpp describes the cycle).
+//
+//   lwr-plant [--bus URI] [--mode lockstep|realtime] [--duration S] [--seed N] [--log FILE]
+//             [--stats FILE] [--progress] [--set KEY=VALUE]... [--list-params]
+//             [--check-params] [--log-level LEVEL]
+//
+// Options, parameter checks, bus rules and exit status as arm2-plant (plant_sim/arm2_plant/
+// arm2_plant_main.cpp); the keys are plant.* (mechanics, task, sphere), drive.*, human.* (the
+// hand, human_model.hpp) and ft.* (the F/T sensor). --seed seeds the hand (wobble phases and
+// axis, force noise), the F/T sensor noise and the encoders' noise.
+//
+// Ground truth (--log), one row per control cycle at t_k:
+//   cycle, t_s; q1..q7 [rad], qd1..qd7 [rad/s] (true joint state); tau1..7_applied [N m] (the
+//   drives' setpoints latched at t_k for [t_k, t_k+1), after the effort limits); x, y, z [m] and
+//   qw, qx, qy, qz (tool centre point pose, base frame, the plant's own kinematics); vx..wz (its
+//   twist, m/s and rad/s); fh_x..mh_z (the hand's true wrench on the tool at the last
+//   integration step, N and N m about the tool centre point, base frame); hand_saturated (its
+//   force or torque limit bound), pushing (push-off active); target_x..z (the hand's target
+//   point); fs_x..z (the sphere's force on the tool); kinetic_J (1/2 qd^T M qd), potential_J
+//   (gravity, base at zero height), sphere_J (1/2 K_s depth^2); w_motor_J, w_hand_J,
+//   w_sphere_J, w_loss_J (work of the motors, the hand, the sphere, and the work absorbed by
+//   friction and limit stops, since power-on); hand_energy_abs_J (int |v^T F_hand| dt);
+//   limits (joints past a limit, bit i = joint i+1); drives_enabled (drives in Operation
+//   enabled). Numbers with %.12g; bit-for-bit reproducible in lockstep.
+// Stats (--stats): the arm2-plant keys plus ft_frames, ft_saturated, hand_saturated_cycles,
+//   limit_cycles, energy_balance_error_J (largest |T + U + U_s - E0 - W_motor - W_hand + W_loss|
+//   over the rows: the integrator's energy error), hand_energy_abs_J, max_hand_force_N.
+#include <signal.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "hal/platform.hpp"
+#include "hal_linux/bus_factory.hpp"
+#include "hal_linux/params.hpp"
+#include "hal_linux/stderr_log.hpp"
+#include "lwr_plant.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop.store(true); }
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+// Defaults: the cutting set-up of seed 004 (the scenarios set the folding values).
+const hal::ParamSpec kParams[] = {
+    {"plant.task", "1", 0, 0, 1, true, "task of the hand: 0 cutting, 1 folding"},
+    {"plant.sphere", "bool", 1, 0, 1, true, "virtual sphere of the cutting task on (1) or off"},
+    {"plant.sphere_stiffness", "N/m", 2000.0, 0.0, 1e6, false, "sphere stiffness along its radius"},
+    {"plant.q1_0", "rad", 90.0 * kDeg, -3.0, 3.0, false, "initial angle, joint 1"},
+    {"plant.q2_0", "rad", -45.0 * kDeg, -3.0, 3.0, false, "initial angle, joint 2"},
+    {"plant.q3_0", "rad", 0.0, -3.0, 3.0, false, "initial angle, joint 3"},
+    {"plant.q4_0", "rad", 90.0 * kDeg, -3.0, 3.0, false, "initial angle, joint 4"},
+    {"plant.q5_0", "rad", 0.0, -3.0, 3.0, false, "initial angle, joint 5"},
+    {"plant.q6_0", "rad", -45.0 * kDeg, -3.0, 3.0, false, "initial angle, joint 6"},
+    {"plant.q7_0", "rad", -35.0 * kDeg, -3.0, 3.0, false, "initial angle, joint 7"},
+    {"plant.tool_x", "m", 0.0, -1.0, 1.0, false, "tool centre point in the flange frame, x"},
+    {"plant.tool_y", "m", 0.0, -1.0, 1.0, false, "tool centre point in the flange frame, y"},
+    {"plant.tool_z", "m", 0.1265, -1.0, 1.0, false, "tool centre point in the flange frame, z"},
+    {"plant.tool_mass", "kg", 0.0, 0.0, 20.0, false, "point mass at the tool centre point"},
+    {"plant.armature_scale", "1", 1.0, 0.0, 100.0, false,
+     "factor on the drives' reflected rotor inertias (lwr_dynamics.hpp)"},
+    {"plant.friction", "bool", 1, 0, 1, true, "joint friction on (1) or off (0)"},
+    {"plant.friction_scale", "1", 1.0, 0.0, 100.0, false,
+     "factor on the viscous and Coulomb friction of every joint (lwr_dynamics.hpp)"},
+    {"plant.friction_vel", "rad/s", 0.02, 1e-4, 10.0, false, "tanh smoothing of Coulomb friction"},
+    {"plant.dt", "s", 1e-4, 1e-6, 1e-3, false,
+     "largest integration step (RK4; the period is split into equal steps)"},
+    {"plant.period_s", "s", 0.001, 1e-4, 0.1, false, "control period T (SYNC period)"},
+    {"plant.command_deadline_s", "s", 0.0008, 0.0, 0.1, false,
+     "lockstep, timing model on: commands on the bus later than this after SYNC are late "
+     "(default 0.8 T)"},
+    {"plant.lockstep_guard_s", "s", 2.0, 0.001, 3600.0, false,
+     "lockstep: wall-clock wait for the commands of a cycle before it counts as missed"},
+    {"plant.boot_guard_s", "s", 10.0, 0.01, 3600.0, false,
+     "wall-clock wait for NMT start (and in real time for the first SYNC after it)"},
+    {"drive.effort_limit", "N*m", 176.0, 0.0, 1000.0, false, "torque limit, joints 1 and 2"},
+    {"drive.effort_limit_middle", "N*m", 100.0, 0.0, 1000.0, false, "torque limit, joints 3, 4, 5"},
+    {"drive.effort_limit_wrist", "N*m", 38.0, 0.0, 1000.0, false, "torque limit, joints 6, 7"},
+    {"drive.torque_time_constant_s", "s", 0.0, 0.0, 1.0, false,
+     "first-order torque response time constant (0: ideal)"},
+    {"drive.encoder_bits", "count", 20, 8, 30, true,
+     "encoder resolution: 2^bits counts per revolution"},
+    {"drive.position_noise_rad", "rad", 0.0, 0.0, 1.0, false,
+     "std of the seeded Gaussian noise on the measured position"},
+    {"drive.watchdog_cycles", "count", 10, 1, 100000, true,
+     "cycles without a valid command before an enabled drive faults"},
+    {"drive.quick_stop_cycles", "count", 10, 0, 100000, true, "quick stop ramp length"},
+    {"drive.fd_feedback", "bool", 1, 0, 1, true,
+     "1: one CAN FD feedback frame per drive (0x380+n) instead of two classical ones"},
+    {"ft.noise_force", "N", 0.05, 0.0, 100.0, false, "F/T sensor noise std per force component"},
+    {"ft.noise_torque", "N*m", 0.002, 0.0, 10.0, false,
+     "F/T sensor noise std per torque component"},
+    {"ft.range_force", "N", 500.0, 1.0, 2000.0, false, "overload flag above this force norm"},
+    {"human.stiffness", "N/m", 400.0, 0.0, 1e5, false, "hand spring K_p toward its target"},
+    {"human.damping", "N*s/m", 40.0, 0.0, 1e4, false, "hand damping D_p"},
+    {"human.rot_stiffness", "N*m/rad", 4.0, 0.0, 1e4, false, "hand rotational spring K_r"},
+    {"human.rot_damping", "N*m*s/rad", 0.3, 0.0, 1e3, false, "hand rotational damping D_r"},
+    {"human.max_force", "N", 40.0, 0.0, 1000.0, false, "largest hand force (norm)"},
+    {"human.max_torque", "N*m", 4.0, 0.0, 100.0, false, "largest hand torque (norm)"},
+    {"human.noise_force", "N", 1.0, 0.0, 100.0, false, "hand force noise std per component"},
+    {"human.noise_torque", "N*m", 0.05, 0.0, 10.0, false, "hand torque noise std per component"},
+    {"human.noise_hz", "Hz", 8.0, 0.01, 1000.0, false, "low-pass corner of the hand noise"},
+    {"human.wobble_m", "m", 0.012, 0.0, 1.0, false, "amplitude of the hand's off-task offset"},
+    {"human.wobble_rad", "rad", 0.15, 0.0, 3.0, false, "amplitude of the hand's off-task turn"},
+    {"human.wobble_hz", "Hz", 0.4, 0.0, 100.0, false, "frequency of the wobble"},
+    {"human.start_s", "s", 0.5, 0.0, 3600.0, false, "start of the hand's motion along the task"},
+    {"human.move_s", "s", 5.0, 0.01, 3600.0, false, "duration of that motion (minimum jerk)"},
+    {"human.depth_m", "m", 0.01, -0.2, 0.2, false,
+     "cutting: depth of the hand's target below the sphere surface"},
+    {"human.fold_s1", "1", 0.03, -2.0, 2.0, false, "folding phase 1 goal along v"},
+    {"human.fold_s2", "m", 0.06, -1.0, 1.0, false, "folding phase 1 goal along the contact line"},
+    {"human.fold_s3", "rad", 0.3, -3.2, 3.2, false, "folding phase 1 goal about the normal"},
+    {"human.phase2_s", "s", 4.5, 0.0, 3600.0, false,
+     "folding: start of the rotation about the contact line"},
+    {"human.move2_s", "s", 3.0, 0.01, 3600.0, false, "duration of the rotation"},
+    {"human.fold_rad", "rad", -0.8, -3.2, 3.2, false, "rotation about the contact line"},
+    {"human.push_start_s", "s", -1.0, -1.0, 3600.0, false,
+     "push-off: the hand pushes away from the task with its largest force (< 0: never)"},
+    {"human.push_s", "s", 1.0, 0.0, 3600.0, false, "push-off duration"},
+};
+
+void usage(FILE* out) {
+  std::fprintf(
+      out,
+      "usage: lwr-plant [--bus URI] [--mode lockstep|realtime] [--duration S] "
+      "[--seed N]\n"
+      "                  [--log FILE] [--stats FILE] [--progress] [--set KEY=VALUE]...\n"
+      "                  [--list-params] [--check-params] [--log-level LEVEL]\n"
+      "  --bus URI        %s\n"
+      "  --mode M         lockstep (default: the plant is the time master) or realtime\n"
+      "  --duration S     run length in seconds (default 5); the plant stops at S + 2 s\n"
+      "  --seed N         seed of the hand, the F/T noise and the position noise (default 0)\n"
+      "  --log FILE       ground-truth CSV, one row per control cycle\n"
+      "  --stats FILE     JSON statistics written at exit\n"
+      "  --progress       'progress <t_s> <duration_s>' lines on stdout\n"
+      "  --set KEY=VALUE  override a parameter (see --list-params)\n"
+      "  --check-params   validate the --set values and exit (status 0: all valid)\n",
+      hal_linux::bus_uri_help());
+}
+
+bool parse_u64(const char* text, std::uint64_t* out) {
+  if (text == nullptr || *text < '0' || *text > '9') return false;
+  errno = 0;
+  char* end = nullptr;
+  const unsigned long long v = std::strtoull(text, &end, 10);
+  if (errno != 0 || *end != '\0') return false;
+  *out = v;
+  return true;
+}
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\u%04x", static_cast<unsigned>(c));
+      out += b;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+bool write_stats(std::FILE* f, const lwr_plant::Stats& s) {
+  auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  std::fprintf(f,
+               "{\"status\": %s, \"cycles\": %llu, \"watchdog_faults\": %llu, \"emcy_sent\": %llu, "
+               "\"commands_rejected\": %llu, \"missed_command_cycles\": %llu, "
+               "\"energy_J_final\": %.12g, \"ft_frames\": %llu, \"ft_saturated\": %llu, "
+               "\"hand_saturated_cycles\": %llu, \"limit_cycles\": %llu, "
+               "\"energy_balance_error_J\": %.6g, \"hand_energy_abs_J\": %.9g, "
+               "\"max_hand_force_N\": %.9g}\n",
+               json_string(s.status).c_str(), u(s.cycles), u(s.watchdog_faults), u(s.emcy_sent),
+               u(s.commands_rejected), u(s.missed_command_cycles), s.energy_final_j, u(s.ft_frames),
+               u(s.ft_saturated), u(s.hand_saturated_cycles), u(s.limit_cycles),
+               s.energy_balance_error_j, s.hand_energy_abs_j, s.max_hand_force_n);
+  return std::fclose(f) == 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string bus_uri = "auto";
+  std::string mode = "lockstep";
+  std::string log_path;
+  std::string stats_path;
+  std::vector<std::string> sets;
+  double duration = 5.0;
+  std::uint64_t seed = 0;
+  bool progress = false;
+  bool list = false;
+  bool check = false;
+  hal::LogLevel level = hal::LogLevel::kInfo;
+
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      usage(stdout);
+      return 0;
+    }
+    if (a == "--progress") {
+      progress = true;
+      continue;
+    }
+    if (a == "--list-params") {
+      list = true;
+      continue;
+    }
+    if (a == "--check-params") {
+      check = true;
+      continue;
+    }
+    const bool takes_value = a == "--bus" || a == "--mode" || a == "--duration" || a == "--seed" ||
+                             a == "--log" || a == "--stats" || a == "--set" || a == "--log-level";
+    if (!takes_value) {
+      std::fprintf(stderr, "lwr-plant: unknown argument '%s' (see --help)\n", a.c_str());
+      return 2;
+    }
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "lwr-plant: %s needs a value\n", a.c_str());
+      return 2;
+    }
+    const char* v = argv[++i];
+    if (a == "--bus") {
+      bus_uri = v;
+    } else if (a == "--mode") {
+      mode = v;
+      if (mode != "lockstep" && mode != "realtime") {
+        std::fprintf(stderr, "lwr-plant: --mode takes lockstep or realtime, not '%s'\n", v);
+        return 2;
+      }
+    } else if (a == "--duration") {
+      if (!hal_linux::parse_number(v, &duration) || !(duration > 0.0) || duration > 1e6) {
+        std::fprintf(stderr, "lwr-plant: --duration takes seconds in (0, 1e6], not '%s'\n", v);
+        return 2;
+      }
+    } else if (a == "--seed") {
+      if (!parse_u64(v, &seed)) {
+        std::fprintf(stderr, "lwr-plant: --seed takes an unsigned 64-bit integer, not '%s'\n", v);
+        return 2;
+      }
+    } else if (a == "--log") {
+      log_path = v;
+    } else if (a == "--stats") {
+      stats_path = v;
+    } else if (a == "--set") {
+      sets.emplace_back(v);
+    } else if (a == "--log-level") {
+      if (!hal_linux::parse_log_level(v, &level)) {
+        std::fprintf(stderr, "lwr-plant: unknown log level '%s' (debug, info, warning, error)\n",
+                     v);
+        return 2;
+      }
+    }
+  }
+
+  if (list) {
+    std::fputs(hal_linux::format_param_table(kParams).c_str(), stdout);
+    return 0;
+  }
+  hal_linux::ParamValues pv;
+  std::string error;
+  if (!hal_linux::apply_param_overrides(kParams, sets, &pv, &error)) {
+    std::fprintf(stderr, "lwr-plant: %s\n", error.c_str());
+    return 2;
+  }
+  auto p = [&](const char* key) {
+    return pv.values[static_cast<std::size_t>(hal::find_param(kParams, key))];
+  };
+  if (p("plant.dt") > p("plant.period_s")) {
+    std::fprintf(stderr,
+                 "lwr-plant: parameter 'plant.dt' = %g is larger than plant.period_s = %g\n",
+                 p("plant.dt"), p("plant.period_s"));
+    return 2;
+  }
+  // Not given: 0.8 of the period (the default value is 0.8 of the default period).
+  const bool deadline_given =
+      pv.overridden[static_cast<std::size_t>(hal::find_param(kParams, "plant.command_deadline_s"))];
+  const double deadline =
+      deadline_given ? p("plant.command_deadline_s") : 0.8 * p("plant.period_s");
+  if (deadline > p("plant.period_s")) {
+    std::fprintf(stderr,
+                 "lwr-plant: parameter 'plant.command_deadline_s' = %g is larger than "
+                 "plant.period_s = %g\n",
+                 p("plant.command_deadline_s"), p("plant.period_s"));
+    return 2;
+  }
+  if (check) return 0;
+
+  lwr_plant::Config cfg;
+  cfg.lockstep = mode == "lockstep";
+  cfg.duration_s = duration;
+  cfg.seed = seed;
+  cfg.progress = progress;
+  const auto task = static_cast<int>(p("plant.task"));
+  cfg.arm.tool = Eigen::Vector3d(p("plant.tool_x"), p("plant.tool_y"), p("plant.tool_z"));
+  cfg.arm.tool_mass = p("plant.tool_mass");
+  cfg.arm.armature *= p("plant.armature_scale");
+  cfg.arm.friction = p("plant.friction") != 0.0;
+  cfg.arm.viscous *= p("plant.friction_scale");
+  cfg.arm.coulomb *= p("plant.friction_scale");
+  cfg.arm.friction_vel = p("plant.friction_vel");
+  const char* const q0_keys[] = {"plant.q1_0", "plant.q2_0", "plant.q3_0", "plant.q4_0",
+                                 "plant.q5_0", "plant.q6_0", "plant.q7_0"};
+  for (int i = 0; i < lwr_plant::kJoints; ++i) cfg.q0(i) = p(q0_keys[i]);
+  cfg.dt = p("plant.dt");
+  cfg.period_s = p("plant.period_s");
+  cfg.command_deadline_s = deadline;
+  cfg.lockstep_guard_s = p("plant.lockstep_guard_s");
+  cfg.boot_guard_s = p("plant.boot_guard_s");
+  cfg.sphere.enabled = task == 0 && p("plant.sphere") != 0.0;
+  cfg.sphere.stiffness = p("plant.sphere_stiffness");
+  cfg.sphere.centre = cfg.geometry.p_c;
+  cfg.sphere.radius = cfg.geometry.r;
+  cfg.ft_noise_force = p("ft.noise_force");
+  cfg.ft_noise_torque = p("ft.noise_torque");
+  cfg.ft_range_force = p("ft.range_force");
+  lwr_plant::HumanParams& h = cfg.human;
+  h.task = task == 0 ? lwr_plant::TaskKind::kCutting : lwr_plant::TaskKind::kFolding;
+  h.stiffness = p("human.stiffness");
+  h.damping = p("human.damping");
+  h.rot_stiffness = p("human.rot_stiffness");
+  h.rot_damping = p("human.rot_damping");
+  h.max_force = p("human.max_force");
+  h.max_torque = p("human.max_torque");
+  h.noise_force = p("human.noise_force");
+  h.noise_torque = p("human.noise_torque");
+  h.noise_hz = p("human.noise_hz");
+  h.wobble_m = p("human.wobble_m");
+  h.wobble_rad = p("human.wobble_rad");
+  h.wobble_hz = p("human.wobble_hz");
+  h.start_s = p("human.start_s");
+  h.move_s = p("human.move_s");
+  h.depth_m = p("human.depth_m");
+  h.fold_s1 = p("human.fold_s1");
+  h.fold_s2 = p("human.fold_s2");
+  h.fold_s3 = p("human.fold_s3");
+  h.phase2_s = p("human.phase2_s");
+  h.move2_s = p("human.move2_s");
+  h.fold_rad = p("human.fold_rad");
+  h.push_start_s = p("human.push_start_s");
+  h.push_s = p("human.push_s");
+  cfg.effort_limit = p("drive.effort_limit");
+  cfg.effort_limit_middle = p("drive.effort_limit_middle");
+  cfg.effort_limit_wrist = p("drive.effort_limit_wrist");
+  cfg.torque_time_constant_s = p("drive.torque_time_constant_s");
+  cfg.encoder_bits = static_cast<int>(p("drive.encoder_bits"));
+  cfg.position_noise_rad = p("drive.position_noise_rad");
+  cfg.watchdog_cycles = static_cast<std::uint32_t>(p("drive.watchdog_cycles"));
+  cfg.quick_stop_cycles = static_cast<std::uint32_t>(p("drive.quick_stop_cycles"));
+  cfg.fd_feedback = p("drive.fd_feedback") != 0.0;
+
+  // The bus URI's clock against the mode, before anything is opened.
+  hal_linux::BusUri uri;
+  if (!hal_linux::parse_bus_uri(bus_uri, &uri, &error)) {
+    std::fprintf(stderr, "lwr-plant: %s\n", error.c_str());
+    return 2;
+  }
+  if (uri.kind == hal_linux::BusKind::kSim && cfg.lockstep && !uri.sim.virtual_time) {
+    std::fprintf(stderr,
+                 "lwr-plant: lockstep needs a bus with a virtual clock the plant can drive: "
+                 "'%s' has the real clock (use sim:NAME,clock=virtual, or --mode realtime)\n",
+                 bus_uri.c_str());
+    return 2;
+  }
+  if (uri.kind == hal_linux::BusKind::kSim && !cfg.lockstep && uri.sim.virtual_time) {
+    std::fprintf(stderr,
+                 "lwr-plant: realtime needs a bus on the real clock: '%s' has clock=virtual, "
+                 "which only a lockstep time master advances\n",
+                 bus_uri.c_str());
+    return 2;
+  }
+
+  std::FILE* gt = nullptr;
+  std::vector<char> gt_buffer;
+  if (!log_path.empty()) {
+    gt = std::fopen(log_path.c_str(), "w");
+    if (gt == nullptr) {
+      std::fprintf(stderr, "lwr-plant: cannot write --log '%s': %s\n", log_path.c_str(),
+                   std::strerror(errno));
+      return 2;
+    }
+    gt_buffer.resize(1U << 20);  // once: the rows never make stdio allocate
+    std::setvbuf(gt, gt_buffer.data(), _IOFBF, gt_buffer.size());
+  }
+  std::FILE* stats_file = nullptr;
+  if (!stats_path.empty()) {
+    stats_file = std::fopen(stats_path.c_str(), "w");
+    if (stats_file == nullptr) {
+      std::fprintf(stderr, "lwr-plant: cannot write --stats '%s': %s\n", stats_path.c_str(),
+                   std::strerror(errno));
+      if (gt != nullptr) std::fclose(gt);
+      return 2;
+    }
+  }
+
+  hal_linux::StderrLogSink log("lwr-plant", level);
+  hal_linux::BusSelection sel;
+  if (!hal_linux::open_bus(bus_uri, &sel, &error)) {
+    std::fprintf(stderr, "lwr-plant: cannot open bus '%s': %s\n", bus_uri.c_str(), error.c_str());
+    if (gt != nullptr) std::fclose(gt);
+    if (stats_file != nullptr) std::fclose(stats_file);
+    return 3;
+  }
+  // --bus auto resolves only now; the same checks on what was opened.
+  const bool virt = sel.sim != nullptr && sel.sim->virtual_time();
+  const char* refuse = nullptr;
+  if (cfg.lockstep && sel.sim != nullptr && !virt) {
+    refuse = "lockstep needs a virtual-clock sim bus (sim:NAME,clock=virtual) or SocketCAN";
+  } else if (!cfg.lockstep && virt) {
+    refuse = "realtime needs a bus on the real clock";
+  }
+  if (refuse != nullptr) {
+    std::fprintf(stderr, "lwr-plant: %s; '%s' opened %s\n", refuse, bus_uri.c_str(),
+                 sel.uri.c_str());
+    if (gt != nullptr) std::fclose(gt);
+    if (stats_file != nullptr) std::fclose(stats_file);
+    return 2;
+  }
+
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  lwr_plant::Stats stats;
+  const int rc = lwr_plant::run(cfg, sel, log, gt, g_stop, stats);
+  if (gt != nullptr && std::fclose(gt) != 0) {
+    std::fprintf(stderr, "lwr-plant: writing --log '%s' failed\n", log_path.c_str());
+  }
+  if (stats_file != nullptr && !write_stats(stats_file, stats)) {
+    std::fprintf(stderr, "lwr-plant: writing --stats '%s' failed\n", stats_path.c_str());
+  }
+  return rc;
+}
