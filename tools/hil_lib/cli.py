@@ -141,7 +141,14 @@ def _scenario(name):
 def cmd_list(args):
     targets = sorted({t for s in config.SCENARIOS.values() for t in (s.plant, s.firmware)})
     bin_dir = build(args, targets)
-    bins = binaries(bin_dir, targets)
+    if args.no_build:
+        # a tree that has only some of the binaries: list what is there, name what is not
+        bins = {t: config.find_binary(bin_dir, t) for t in targets}
+        missing = sorted(t for t, b in bins.items() if b is None)
+        targets = [t for t in targets if bins[t] is not None]
+    else:
+        bins = binaries(bin_dir, targets)
+        missing = []
     print("scenarios (tools/hil run SCENARIO):")
     for s in config.SCENARIOS.values():
         print("  %-22s %s" % (s.name, s.description))
@@ -178,6 +185,9 @@ def cmd_list(args):
             if prm.key in config.RUNNER_SET:
                 line += "  [set by the runner from %s]" % config.RUNNER_SET[prm.key]
             print("  " + line)
+    for target in missing:
+        print("  %s: not built in %s (its keys are not listed; build it or run without "
+              "--no-build)" % (target, bin_dir))
     print("  runner (bus.*):")
     for prm in config.BUS_PARAMS:
         print("  " + prm.table_line())
