@@ -12,83 +12,14 @@
 #include "control/contour/computed_torque_controller.hpp"
 #include "control/contour/contour_index_controller.hpp"
 
-namespace {
+#define MC_TEST_ALLOC_HOOKS_IMPLEMENTATION  // this binary links no mc_test_alloc_hooks
+#include "../common/alloc_hooks.hpp"
 
-std::atomic<std::uint64_t> g_allocations{0};
-std::atomic<bool> g_counting{false};
-
-void note() {
-  if (g_counting.load(std::memory_order_relaxed)) {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-  }
-}
-
-void* plain_new(std::size_t n) {
-  note();
-  void* p = std::malloc(n == 0 ? 1 : n);
-  if (p == nullptr) std::abort();
-  return p;
-}
-
-void* aligned_new(std::size_t n, std::align_val_t al) {
-  note();
-  const auto a = static_cast<std::size_t>(al);
-  void* p = std::aligned_alloc(a, ((n == 0 ? 1 : n) + a - 1) / a * a);
-  if (p == nullptr) std::abort();
-  return p;
-}
-
-}  // namespace
-
-void* operator new(std::size_t n) { return plain_new(n); }
-void* operator new[](std::size_t n) { return plain_new(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return plain_new(n); }
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return plain_new(n); }
-void* operator new(std::size_t n, std::align_val_t a) { return aligned_new(n, a); }
-void* operator new[](std::size_t n, std::align_val_t a) { return aligned_new(n, a); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-
-// AddressSanitizer provides malloc itself: the sanitizer build counts operator new only.
-#if !defined(__SANITIZE_ADDRESS__)
-extern "C" {
-void* __libc_malloc(std::size_t);               // NOLINT
-void* __libc_calloc(std::size_t, std::size_t);  // NOLINT
-void* __libc_realloc(void*, std::size_t);       // NOLINT
-void* malloc(std::size_t n) noexcept {
-  note();
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t n, std::size_t m) noexcept {
-  note();
-  return __libc_calloc(n, m);
-}
-void* realloc(void* p, std::size_t n) noexcept {
-  note();
-  return __libc_realloc(p, n);
-}
-}
-#define CONTOUR_COUNTS_MALLOC 1
-#else
-#define CONTOUR_COUNTS_MALLOC 0
-#endif
+#define CONTOUR_COUNTS_MALLOC MC_COUNTS_MALLOC
 
 namespace {
 
-template <typename F>
-std::uint64_t allocations_in(F&& f) {
-  g_allocations = 0;
-  g_counting = true;
-  f();
-  g_counting = false;
-  return g_allocations.load();
-}
+using mc_test::allocations_in;
 
 TEST(ContourNoAlloc, CounterSeesAnAllocation) {
   // Without this a zero below would prove nothing.
