@@ -395,6 +395,19 @@ def case_refuse(ctx):
         check(what in r.stderr, "%s: the message names %s: %s" % (scenario, what,
                                                                   r.stderr.strip()[-200:]))
         check(s is None, "%s: no summary written" % scenario)
+    # the image itself refuses a law that does not fit the task in --check-params (the runner
+    # asks it before the plant starts), and accepts the combinations that fit
+    fw = os.path.join(ctx.bin, "firmware/apps/arm2/arm2-firmware")
+    for sets, ok in ((["task.kind=1"], False), (["controller.law=2", "task.kind=0"], False),
+                     (["controller.law=3", "task.kind=2"], True), ([], True)):
+        cmd = [fw, "--check-params"] + [x for kv in sets for x in ("--set", kv)]
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=30)
+        if ok:
+            check(r.returncode == 0, "%s: accepted (%d %s)" % (sets, r.returncode, r.stderr))
+        else:
+            check(r.returncode == 2 and "does not fit task.kind" in r.stderr,
+                  "%s: refused by --check-params naming the reason (%d %s)" % (
+                      sets, r.returncode, r.stderr.strip()))
 
 
 CASES = {

@@ -320,6 +320,22 @@ int Arm2Image::run() {
 
 std::span<const hal::ParamSpec> app_param_specs() { return arm2::param_specs(); }
 
+const char* app_check_params(std::span<const hal::ParamSpec> specs,
+                             std::span<const double> values) {
+  const int il = hal::find_param(specs, "controller.law");
+  const int it = hal::find_param(specs, "task.kind");
+  if (il < 0 || it < 0 || static_cast<std::size_t>(il) >= values.size() ||
+      static_cast<std::size_t>(it) >= values.size()) {
+    return nullptr;  // not this image's table: nothing to check
+  }
+  const auto law = static_cast<arm2::Law>(static_cast<int>(values[static_cast<std::size_t>(il)]));
+  const auto task =
+      static_cast<arm2::TaskKind>(static_cast<int>(values[static_cast<std::size_t>(it)]));
+  if (arm2::law_fits_task(law, task)) return nullptr;
+  return "controller.law does not fit task.kind (pd-gravity needs task.kind 0, the contour laws "
+         "1 or 2)";
+}
+
 int app_main(hal::Platform& platform) {
   // Static: the image's state (some 50 KiB with the flight recorder) is not on the stack.
   static arm2::Arm2Image image(platform, arm2::flight_storage);

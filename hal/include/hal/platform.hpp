@@ -117,6 +117,12 @@ struct Platform {
 /// Defined by each firmware image (firmware/apps/...).
 /// The image's parameter table.
 std::span<const hal::ParamSpec> app_param_specs();
+/// Optional: checks the combination of the parameter values beyond each value's own range (for
+/// example a law that does not fit the chosen task), before anything starts: with
+/// `--check-params` and before the bus is opened. Returns nullptr when the values are valid,
+/// else the reason (a string with static storage duration). The Linux main has a weak default
+/// that accepts everything; an image defines its own to refuse a combination.
+const char* app_check_params(std::span<const hal::ParamSpec> specs, std::span<const double> values);
 /// Runs the image. Returns the process exit status: 0 for a clean run, non-zero for a fault
 /// (the image logs why).
 int app_main(hal::Platform& platform);

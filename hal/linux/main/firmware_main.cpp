@@ -76,6 +76,13 @@ std::string try_realtime_priority() {
 
 }  // namespace
 
+// Default of the optional parameter check (hal/platform.hpp): an image that defines its own
+// replaces it at link time.
+__attribute__((weak)) const char* app_check_params(std::span<const hal::ParamSpec> /*specs*/,
+                                                   std::span<const double> /*values*/) {
+  return nullptr;
+}
+
 int main(int argc, char** argv) {
   const char* prog = base_name(argv[0]);
   std::string bus_uri = "auto";
@@ -143,6 +150,10 @@ int main(int argc, char** argv) {
   std::string error;
   if (!hal_linux::apply_param_overrides(specs, sets, &values, &error)) {
     std::fprintf(stderr, "%s: %s\n", prog, error.c_str());
+    return 2;
+  }
+  if (const char* why = app_check_params(specs, values.values); why != nullptr) {
+    std::fprintf(stderr, "%s: parameters refused: %s\n", prog, why);
     return 2;
   }
   if (check) return 0;
