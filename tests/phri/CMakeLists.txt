@@ -48,3 +48,13 @@ add_test(NAME bench.phri
           --benchmark_report_aggregates_only=true
           --benchmark_out=${CMAKE_CURRENT_BINARY_DIR}/bench_phri.json --benchmark_out_format=json)
 set_tests_properties(bench.phri PROPERTIES LABELS bench TIMEOUT 600)
+
+# The seed 004 HIL set-up's parts: the F/T frame and its bus tap (firmware/apps/lwr), the
+# plant's KDL mechanics, hand and sphere (plant_sim/lwr_plant).
+if(TARGET fw_app_lwr AND TARGET plant_lwr_mechanics)
+  mc_add_gtest(NAME lwr_hil_parts_tests
+    SOURCES lwr_hil_parts_test.cpp
+    LIBS fw_app_lwr plant_lwr_mechanics
+    LABELS unit phri plant
+    TIMEOUT 120)
+endif()
