@@ -15,6 +15,17 @@
 namespace {
 
 namespace hm = models::hexapod;
+
+/// The mass model for which the firmware's simplification is exact: stator at the base joint,
+/// slider at the platform joint, no strut inertia (the lumped mass is then the slider's 0.8 kg).
+hm::MassModel exact_lumped() {
+  hm::MassModel m;
+  m.stator_com = 0.0;
+  m.stator_it = 0.0;
+  m.slider_com = 0.0;
+  m.slider_it = 0.0;
+  return m;
+}
 using hexref::M6;
 using hexref::V3;
 using hexref::V6;
@@ -145,7 +156,7 @@ TEST_F(HexModel, PassiveJointRatesMatchDifferentiatedAngles) {
 }
 
 TEST_F(HexModel, RigidRegressorEqualsIndependentLagrange) {
-  const hm::MassModel mm;
+  const hm::MassModel mm = exact_lumped();
   const hm::RigidParams p = hm::rigid_parameters(mm, kin);
   // The mass is platform + six sliders by hand.
   EXPECT_NEAR(p(0), 4.0 + 6 * 0.8, 1e-12);
@@ -169,7 +180,7 @@ TEST_F(HexModel, StaticGravityForcesByHandAtHome) {
   // At home, by symmetry of the 6-6 layout the six struts carry equal force; vertical balance:
   // 6 Q u_z = m g with u_z = 0.45 / q. The moment balance is satisfied by symmetry only for a
   // centred first moment: h = (0, 0, -0.08) adds no moment at rest.
-  const hm::MassModel mm;
+  const hm::MassModel mm = exact_lumped();
   const hm::RigidParams p = hm::rigid_parameters(mm, kin);
   hm::Motion m;
   m.x.o = V3(0, 0, 0.45);
@@ -179,6 +190,18 @@ TEST_F(HexModel, StaticGravityForcesByHandAtHome) {
   const double expected = 8.8 * 9.81 / (6 * 0.45 / q);
   const V6 f = ev.a * p;
   for (int j = 0; j < 6; ++j) EXPECT_NEAR(f(j), expected, 1e-9) << j;
+}
+
+TEST_F(HexModel, LumpedStrutMassByHand) {
+  // (I_st + m_st s^2 + I_sl + m_sl (q0 - d)^2) / q0^2 with the contract's struts at q0 = 0.49865
+  const double q0 = 0.498648951;
+  const double expected =
+      (0.006 + 1.5 * 0.01 + 0.003 + 0.8 * (q0 - 0.12) * (q0 - 0.12)) / (q0 * q0);
+  for (int j = 0; j < 6; ++j) {
+    EXPECT_NEAR(hm::lumped_strut_mass(hm::MassModel{}, kin, j), expected, 1e-8);
+    EXPECT_NEAR(hm::lumped_strut_mass(exact_lumped(), kin, j), 0.8, 1e-14);
+  }
+  EXPECT_NEAR(expected, 0.5578, 1e-4);
 }
 
 TEST_F(HexModel, FrictionRegressorByHand) {

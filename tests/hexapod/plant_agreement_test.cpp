@@ -16,6 +16,17 @@
 namespace {
 
 namespace hm = models::hexapod;
+
+/// The mass model for which the firmware's simplification is exact: stator at the base joint,
+/// slider at the platform joint, no strut inertia (the lumped mass is then the slider's 0.8 kg).
+hm::MassModel exact_lumped() {
+  hm::MassModel m;
+  m.stator_com = 0.0;
+  m.stator_it = 0.0;
+  m.slider_com = 0.0;
+  m.slider_it = 0.0;
+  return m;
+}
 using hexref::V6;
 
 hm::Motion motion_of(const hexref::Sample& s) {
@@ -50,7 +61,7 @@ V6 pose6(const hm::Motion& m) {
 
 TEST(HexPlantAgreement, RigidRegressorEqualsPlantInverseDynamicsForLumpedStruts) {
   const hm::Kinematics kin = hm::make_kinematics(hm::Geometry{});
-  const hm::RigidParams p = hm::rigid_parameters(hm::MassModel{}, kin);
+  const hm::RigidParams p = hm::rigid_parameters(exact_lumped(), kin);
   const hexapod_plant::Params pp = lumped_plant();
   double worst = 0.0, peak = 0.0;
   for (int n = 0; n < 40; ++n) {
@@ -112,7 +123,9 @@ TEST(HexPlantAgreement, RealStrutsDifferenceOnTheTestMotions) {
     control::hexapod::TaskSpec spec;
     spec.kind = kind;
     const control::hexapod::HexapodTrajectory traj(spec);
-    double worst = 0.0, peak_fw = 0.0, peak_plant = 0.0;
+    double worst = 0.0, peak_fw = 0.0, peak_plant = 0.0, peak_full = 0.0;
+    hexapod_plant::Params pf = pp;
+    pf.friction.enabled = true;
     hm::Motion m;
     hm::Evaluation ev;
     for (double t = 0.0; t < 1.0; t += 1e-3) {
@@ -120,16 +133,21 @@ TEST(HexPlantAgreement, RealStrutsDifferenceOnTheTestMotions) {
       hm::evaluate(kin, m, ev);
       const V6 fw = ev.a * p;
       const V6 plant = hexapod_plant::inverse_dynamics(pp, pose6(m), m.v, m.a, false);
+      const V6 full = hexapod_plant::inverse_dynamics(pf, pose6(m), m.v, m.a, true);
       worst = std::max(worst, (fw - plant).cwiseAbs().maxCoeff());
       peak_fw = std::max(peak_fw, fw.cwiseAbs().maxCoeff());
       peak_plant = std::max(peak_plant, plant.cwiseAbs().maxCoeff());
+      peak_full = std::max(peak_full, full.cwiseAbs().maxCoeff());
     }
     std::printf(
-        "%s, real struts: peak rigid force firmware %.1f N, plant %.1f N, max |diff| %.1f N\n",
+        "%s, real struts: peak rigid force firmware %.1f N, plant %.1f N, max |diff| "
+        "%.1f N; plant with friction %.1f N\n",
         kind == control::hexapod::TaskKind::kCircle ? "circle" : "square", peak_fw, peak_plant,
-        worst);
-    // a sanity bound only: the simplification keeps the dominant dynamics
-    EXPECT_LT(worst, 0.5 * peak_plant);
+        worst, peak_full);
+    EXPECT_GT(peak_full, 215.0);  // about the seed's 230 N
+    EXPECT_LT(peak_full, 245.0);
+    // the lumped strut mass keeps the residual small against the peak force
+    EXPECT_LT(worst, 0.1 * peak_plant);
   }
 }
 

@@ -69,7 +69,7 @@ TEST(HexTrajectory, CircleGeometrySpeedAndStart) {
   }
   // full speed after the hold and the ramp: r * 2 pi f, centripetal r (2 pi f)^2
   tr.at(s.hold_s + s.ramp_s + 0.1, m);
-  const double w = 2 * kPi * 8.0;
+  const double w = 2 * kPi * 8.3;
   EXPECT_NEAR(m.v.head<3>().norm(), 0.01 * w, 1e-12);
   EXPECT_NEAR(m.a.head<3>().norm(), 0.01 * w * w, 1e-9);
   EXPECT_NEAR(m.x.o.z(), 0.45, 1e-15);
@@ -120,13 +120,15 @@ TEST(HexTrajectory, PeakActuatorForceAndSpeedOfTheDefaultSpeeds) {
       "%.3f)\n",
       q.square_edge_time_s, ps.force, ps.speed, ps.cart_speed);
   // The speeds are chosen so that the plant's inverse dynamics with the contract's real struts
-  // (tests/hexapod/plant_agreement_test.cpp) peaks near the seed's 230 N on the circle (216 N)
-  // and the square (210 N); the firmware's lumped model is some 15 % above that.
-  EXPECT_GT(pc.force, 230.0);
-  EXPECT_LT(pc.force, 260.0);
+  // and Table 1's friction peaks at about the seed's 230 N on both motions (circle 8.3 Hz:
+  // 230 N, square 0.08 s per edge: 231 N, tests/hexapod/plant_agreement_test.cpp); the
+  // firmware's lumped model is within a few newtons of that.
+  EXPECT_GT(pc.force, 215.0);
+  EXPECT_LT(pc.force, 245.0);
   // The square has the same force budget: 1.5 m/s strut speed on a 28 mm edge would need some
   // 10 kN with this mass model (README).
-  EXPECT_LT(ps.force, 250.0);
+  EXPECT_GT(ps.force, 215.0);
+  EXPECT_LT(ps.force, 245.0);
   EXPECT_GT(ps.speed, 0.25);
 }
 

@@ -69,8 +69,9 @@ constexpr hal::ParamSpec kParams[] = {
     {"controller.ff_rigid_scale", "1", 1.0, 0, 10, false,
      "scale on the 10 rigid-body parameters p_hat of the feedforward"},
     {"controller.rho_scale", "1", 1.0, 0, 100, false, "scale on Table 2's rho_k (P-SM, P-SM')"},
-    {"controller.eps_scale", "1", 2.0, 1e-3, 1000, false,
-     "scale on Table 2's epsilon_k (2: the boundary layer doubled for the one-period bus latency)"},
+    {"controller.eps_scale", "1", 6.0, 1e-3, 1000, false,
+     "scale on Table 2's epsilon_k (6: the boundary layers widened for the one-period bus "
+     "latency; 1: Table 2, which oscillates over the bus)"},
     {"controller.kis_scale", "1", 1.0, 0, 1e6, false,
      "scale on Table 2's K_I,k taken as printed (1000: the column read as thousands)"},
     {"controller.prime_ki_factor", "1", 100, 0, 1e6, false, "P-SM': K_I multiplied by this"},
@@ -78,10 +79,10 @@ constexpr hal::ParamSpec kParams[] = {
     {"controller.force_limit_N", "N", 300, 1, 2000, false, "commanded force clamp per strut"},
     {"task.kind", "1", 0, 0, 2, true, "0 circle, 1 square, 2 square-offset"},
     {"task.circle_diameter_m", "m", 0.02, 0, 0.2, false, "circle diameter (Fig. 3: 20 mm)"},
-    {"task.circle_frequency_hz", "Hz", 8.0, 0, 30, false, "circle revolutions per second"},
+    {"task.circle_frequency_hz", "Hz", 8.3, 0, 30, false, "circle revolutions per second"},
     {"task.ramp_s", "s", 0.3, 0, 10, false, "circle: smooth speed ramp from rest"},
     {"task.square_edge_m", "m", 0.028, 0, 0.2, false, "square edge (Fig. 3: 28 mm)"},
-    {"task.square_edge_time_s", "s", 0.085, 0.005, 10, false,
+    {"task.square_edge_time_s", "s", 0.08, 0.005, 10, false,
      "square: time per edge, rest-to-rest cycloidal profile"},
     {"task.hold_s", "s", 0.05, 0, 10, false, "rest at the start point before the motion"},
     {"task.offset_x_m", "m", 0.004, -0.05, 0.05, false,
@@ -108,8 +109,15 @@ constexpr hal::ParamSpec kParams[] = {
     {"model.ixx_p", "kg*m^2", 0.04, 0, 100, false, "platform inertia about its centre, x"},
     {"model.iyy_p", "kg*m^2", 0.04, 0, 100, false, "platform inertia about its centre, y"},
     {"model.izz_p", "kg*m^2", 0.07, 0, 100, false, "platform inertia about its centre, z"},
-    {"model.m_slider", "kg", 0.8, 0, 100, false,
-     "slider mass, lumped at the platform joint by the firmware's simplification"},
+    {"model.m_stator", "kg", 1.5, 0, 100, false, "stator mass (turns with the universal joint)"},
+    {"model.stator_com", "m", 0.10, 0, 1, false, "stator centre of mass from the base joint"},
+    {"model.stator_it", "kg*m^2", 0.006, 0, 10, false,
+     "stator transverse inertia about its centre"},
+    {"model.m_slider", "kg", 0.8, 0, 100, false, "slider mass"},
+    {"model.slider_com", "m", 0.12, 0, 1, false,
+     "slider centre of mass short of the platform joint"},
+    {"model.slider_it", "kg*m^2", 0.003, 0, 10, false,
+     "slider transverse inertia about its centre"},
     {"model.f1_alpha", "N*m", 0.654, 0, 100, false, "dry friction of the alpha joints (Table 1)"},
     {"model.f1_beta", "N*m", 0.675, 0, 100, false, "dry friction of the beta joints (Table 1)"},
     {"model.f1_1", "N", 8.148, 0, 1000, false, "dry friction, actuator 1 (Table 1)"},
@@ -203,7 +211,12 @@ control::hexapod::NominalModel nominal_model(const hal::Platform& p) {
   m.ixx_p = p.param("model.ixx_p");
   m.iyy_p = p.param("model.iyy_p");
   m.izz_p = p.param("model.izz_p");
+  m.m_stator = p.param("model.m_stator");
+  m.stator_com = p.param("model.stator_com");
+  m.stator_it = p.param("model.stator_it");
   m.m_slider = p.param("model.m_slider");
+  m.slider_com = p.param("model.slider_com");
+  m.slider_it = p.param("model.slider_it");
   control::hexapod::NominalModel n;
   n.kin = models::hexapod::make_kinematics(geo);
   n.p_hat = p.param("controller.ff_rigid_scale") * models::hexapod::rigid_parameters(m, n.kin);

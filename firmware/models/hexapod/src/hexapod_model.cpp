@@ -30,6 +30,7 @@ double sgn(double v) { return v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0); }
 
 Kinematics make_kinematics(const Geometry& g) {
   Kinematics k;
+  k.z_home = g.z_home;
   for (int j = 0; j < kStruts; ++j) {
     const double b = g.b_angle_deg[static_cast<std::size_t>(j)] * kPi / 180.0;
     const double p = g.p_angle_deg[static_cast<std::size_t>(j)] * kPi / 180.0;
@@ -51,18 +52,29 @@ Mat3 rotation_zyx(double yaw, double pitch, double roll) {
   return rz * ry * rx;
 }
 
+double lumped_strut_mass(const MassModel& m, const Kinematics& k, int j) {
+  const auto i = static_cast<std::size_t>(j);
+  const double q0 = (Vec3(0.0, 0.0, k.z_home) + k.pp[i] - k.b[i]).norm();
+  const double ds = q0 - m.slider_com;
+  return (m.stator_it + m.m_stator * m.stator_com * m.stator_com + m.slider_it +
+          m.m_slider * ds * ds) /
+         (q0 * q0);
+}
+
 RigidParams rigid_parameters(const MassModel& m, const Kinematics& k) {
-  // Platform: first moment and inertia about P's origin (parallel axes), then the six sliders as
-  // point masses at the platform joints.
+  // Platform: first moment and inertia about P's origin (parallel axes), then the six lumped
+  // strut masses as point masses at the platform joints.
   const Vec3 c(m.com_px, m.com_py, m.com_pz);
   Mat3 io = Vec3(m.ixx_p, m.iyy_p, m.izz_p).asDiagonal();
   io += m.m_p * (c.squaredNorm() * Mat3::Identity() - c * c.transpose());
   double mass = m.m_p;
   Vec3 h = m.m_p * c;
-  for (const Vec3& p : k.pp) {
-    mass += m.m_slider;
-    h += m.m_slider * p;
-    io += m.m_slider * (p.squaredNorm() * Mat3::Identity() - p * p.transpose());
+  for (int j = 0; j < kStruts; ++j) {
+    const Vec3& p = k.pp[static_cast<std::size_t>(j)];
+    const double ml = lumped_strut_mass(m, k, j);
+    mass += ml;
+    h += ml * p;
+    io += ml * (p.squaredNorm() * Mat3::Identity() - p * p.transpose());
   }
   RigidParams out;
   out << mass, h.x(), h.y(), h.z(), io(0, 0), io(0, 1), io(0, 2), io(1, 1), io(1, 2), io(2, 2);

@@ -25,10 +25,10 @@ struct TaskSpec {
   TaskKind kind = TaskKind::kCircle;
   double z_home = 0.45;
   double circle_diameter_m = 0.02;
-  double circle_frequency_hz = 8.0;  ///< full-speed revolutions per second
+  double circle_frequency_hz = 8.3;  ///< full-speed revolutions per second
   double ramp_s = 0.3;
   double square_edge_m = 0.028;
-  double square_edge_time_s = 0.085;  ///< time per edge (rest to rest)
+  double square_edge_time_s = 0.08;  ///< time per edge (rest to rest)
   double hold_s = 0.05;
   models::hexapod::Vec3 offset = models::hexapod::Vec3(0.004, 0.004, 0.003);
 };

@@ -18,12 +18,18 @@
 //
 // Rigid-body parameters (10): the simplification. The platform has the 10 standard inertial
 // parameters p = [m, m c_x, m c_y, m c_z, I_xx, I_xy, I_xz, I_yy, I_yz, I_zz] (first moment in P,
-// inertia about P's origin, in P). Each slider is lumped as a point mass at its platform joint
-// (a point fixed in P, so it only adds to the platform's 10 parameters), each stator as a point
-// mass at its base joint (fixed: no dynamics), and the strut inertias are neglected. For a machine
-// with exactly such struts the model is exact; the contract's real struts (stator centre 0.10 m
-// from the base joint, slider centre 0.12 m short of the platform joint, with inertia) differ, and
-// that difference is measured in tests/hexapod (not hidden).
+// inertia about P's origin, in P). The two bodies of strut j are replaced by one point mass m_l,j
+// at its platform joint (a point fixed in P, so it only adds to the platform's 10 parameters):
+// the strut's effective mass for a transverse motion of the platform joint at the home length
+// q0_j, where both bodies turn about the base joint,
+//   m_l,j = (I_st + m_st s_st^2 + I_sl + m_sl (q0_j - d_sl)^2) / q0_j^2
+// (stator centre s_st from the base joint, slider centre d_sl short of the platform joint,
+// transverse inertias I_st, I_sl). Neglected: the change of m_l with the strut length, the
+// axial/transverse difference (axially the slider moves with its full mass m_sl), the strut
+// bodies' own gravity moments and their spin. For struts with the masses at the joints and no
+// inertia (stator at the base joint, slider at the platform joint) m_l = m_sl and the model is
+// exact; with the contract's struts m_l = 0.56 kg (of 0.8 kg) and the residual against the
+// plant's full dynamics is measured in tests/hexapod/plant_agreement_test.cpp (not hidden).
 //   wrench at o (force, moment, in B) needed for the motion:
 //     F = m (a_o - g) + ([alpha]x + [omega]x^2) R h
 //     N = R (I_P alpha_P + omega_P x I_P omega_P) + (R h) x (a_o - g),  h = m c_P,
@@ -74,7 +80,7 @@ struct Geometry {
   std::array<double, kStruts> p_angle_deg = {-48, 48, 72, 168, 192, 288};
 };
 
-/// Mass model (contract defaults); the firmware uses the platform and the slider masses.
+/// Mass model (contract defaults).
 struct MassModel {
   double m_p = 4.0;     ///< platform mass [kg]
   double com_px = 0.0;  ///< platform centre of mass in P [m]
@@ -83,7 +89,12 @@ struct MassModel {
   double ixx_p = 0.04;  ///< platform inertia about its centre of mass, in P
   double iyy_p = 0.04;
   double izz_p = 0.07;
-  double m_slider = 0.8;  ///< slider mass, lumped at the platform joint [kg]
+  double m_stator = 1.5;     ///< stator mass [kg]
+  double stator_com = 0.10;  ///< its centre's distance from the base joint [m]
+  double stator_it = 0.006;  ///< its transverse inertia about its centre [kg m^2]
+  double m_slider = 0.8;     ///< slider mass [kg]
+  double slider_com = 0.12;  ///< its centre's distance short of the platform joint [m]
+  double slider_it = 0.003;  ///< its transverse inertia about its centre [kg m^2]
 };
 
 /// Friction (Table 1: the identified estimate p_f_hat).
@@ -96,6 +107,7 @@ struct FrictionModel {
 
 /// Joint positions: base joints b_j in B, platform joints pP_j in P, alpha axes in B.
 struct Kinematics {
+  double z_home = 0.45;  ///< home height (the strut lengths q0_j of the lumped masses)
   std::array<Vec3, kStruts> b;
   std::array<Vec3, kStruts> pp;
   std::array<Vec3, kStruts> alpha_axis;
@@ -133,6 +145,8 @@ struct Evaluation {
 [[nodiscard]] Mat3 rotation_zyx(double yaw, double pitch, double roll);
 /// The 10 rigid-body parameters of the documented simplification.
 [[nodiscard]] RigidParams rigid_parameters(const MassModel& m, const Kinematics& k);
+/// The lumped strut mass m_l,j at the platform joint (see the top of the file).
+[[nodiscard]] double lumped_strut_mass(const MassModel& m, const Kinematics& k, int j);
 /// Table 1 order: f1_alpha, f1_beta, f1_1..6, f2_1..6.
 [[nodiscard]] FrictionParams friction_parameters(const FrictionModel& f);
 
