@@ -73,6 +73,8 @@ constexpr hal::ParamSpec kParams[] = {
     {"controller.es.k", "1", -1000, -1e9, 1e9, false, "ES integrator gain (< 0 descends J)"},
     {"controller.es.ell_min", "s/(kg*m^2)", 1e-3, 1e-6, 10, false, "lower bound of l"},
     {"controller.es.ell_max", "s/(kg*m^2)", 0.02, 1e-6, 10, false, "upper bound of l"},
+    {"controller.es.start_s", "s", 1.0, 0, 1e6, false,
+     "extremum seeking starts this long after the start of RUN"},
     {"controller.cost.window", "count", 100, 1, 2048, true, "samples of the window of (14)"},
     {"controller.cost.lambda", "1", 0.99999, 0, 1, false, "lambda of (14)"},
     {"controller.cost.alpha", "1", 0, 0, 1e6, false, "alpha of (14)"},
@@ -159,6 +161,7 @@ control::impedance::ImpedanceParams law_params(const hal::Platform& p) {
   r.es.k = p.param("controller.es.k");
   r.es.ell_min = p.param("controller.es.ell_min");
   r.es.ell_max = p.param("controller.es.ell_max");
+  r.es_start_s = p.param("controller.es.start_s");
   r.cost_window = static_cast<std::size_t>(p.param("controller.cost.window"));
   r.cost_lambda = p.param("controller.cost.lambda");
   r.cost_alpha = p.param("controller.cost.alpha");

@@ -124,7 +124,10 @@ def scenario_sets(task):
 # ---- metrics ------------------------------------------------------------------------------
 
 def _r(x, digits=6):
-    return analysis._r(x, digits)
+    """x to `digits` significant digits (None and non-finite values as None)."""
+    if x is None or not math.isfinite(x):
+        return None
+    return float("%.*g" % (digits, x))
 
 
 def _join(fw, plant, settle_s):

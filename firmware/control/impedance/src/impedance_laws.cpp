@@ -98,6 +98,7 @@ void ImpedanceEsController::reset(const Eigen::Vector2d& q0, const Eigen::Vector
   es_.reset(p_.ell0, 0.0);
   have_prev_ = false;
   es_started_ = false;
+  t_ = 0.0;
   tau_prev_.setZero();
   w_hat_.setZero();
   limited_cycles_ = 0;
@@ -149,8 +150,9 @@ Eigen::Vector2d ImpedanceEsController::step(const Eigen::Vector2d& q, const Eige
   if (limited) ++limited_cycles_;
 
   // Extremum seeking on the cost measured under this cycle's l, once the window of (14) is
-  // full (before that J is the mean of a few samples and its start-up would read as a gradient).
-  if (mode_ == Mode::kEs && cost_.count() == cost_.samples()) {
+  // full and es_start_s has passed (before that J rises with the reference's start-up and the
+  // contact's build-up, which the loop would read as a gradient).
+  if (mode_ == Mode::kEs && cost_.count() == cost_.samples() && t_ >= p_.es_start_s - 1e-12) {
     if (!es_started_) {
       es_.reset(ell_, cost_J_);
       es_started_ = true;
@@ -177,6 +179,7 @@ Eigen::Vector2d ImpedanceEsController::step(const Eigen::Vector2d& q, const Eige
   tel_[tl::kEffortLimited] = limited ? 1.0 : 0.0;
 
   ref_.step(dt);
+  t_ += dt;
   q_prev_ = q;
   qd_prev_ = qd;
   tau_prev_ = tau;

@@ -74,6 +74,10 @@ struct ImpedanceParams {
   /// command delay is already worse, below 7e-4 the Euler observer itself is unstable at 1 kHz).
   double ell0 = 0.0015;
   EsParams<double> es{1e-4, 2.0 * 3.14159265358979323846 * 5.0, 5.0, 10.0, -1000.0, 1e-3, 0.02};
+  /// Extremum seeking starts this long after reset() (and once the window of (14) is full):
+  /// while the CPG converges and the contact builds up, J rises for reasons l has no part in,
+  /// and the loop would read that rise as a gradient.
+  double es_start_s = 1.0;
   std::size_t cost_window = 100;  ///< samples of the window of (14)-(15)
   /// lambda of (14): the tracking term is in deg^2 (about 1e-5), the force term in N^2 (about
   /// 1e4): lambda = 1 - 1e-5 weighs them alike.
@@ -191,6 +195,7 @@ class ImpedanceEsController final : public runtime::ControlLaw {
   bool have_prev_ = false;
   bool es_started_ = false;
   double ell_ = 0.01;
+  double t_ = 0.0;
   double cost_J_ = 0.0;
   std::uint64_t limited_cycles_ = 0;
   std::array<double, telemetry::kCount> tel_{};
