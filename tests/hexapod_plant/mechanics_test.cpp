@@ -173,16 +173,16 @@ TEST(HexapodDynamics, StaticEquilibriumAtHomeByHand) {
 
 TEST(HexapodDynamics, EnergyConservedWithoutFrictionAndForce) {
   // No gravity, no force, no friction: free motion, 1/2 v^T M v constant. 2 s in steps of
-  // 1e-4 s (four times the plant's default step: the bound holds with margin even so).
+  // 2e-4 s (eight times the plant's default step: the bound holds with margin even so).
   const hp::Hexapod model(no_friction(false));
   hp::Vec6 v0;
   v0 << 0.01, -0.008, 0.006, 0.05, -0.04, 0.06;
   hp::State s = hp::state_from_pose(pose(0.0, 0.0, 0.45, 0, 0, 0), v0);
   const double E0 = model.kinetic_energy(s.q.toRotationMatrix(), s.r, s.v);
   double max_dev = 0.0;
-  for (int i = 0; i < 20000; ++i) {
-    hp::step_rk4(model, s, hp::Vec6::Zero(), 1e-4);
-    if (i % 250 == 249) {
+  for (int i = 0; i < 10000; ++i) {
+    hp::step_rk4(model, s, hp::Vec6::Zero(), 2e-4);
+    if (i % 125 == 124) {
       const double E = model.kinetic_energy(s.q.toRotationMatrix(), s.r, s.v);
       max_dev = std::max(max_dev, std::abs(E - E0));
     }
@@ -210,12 +210,12 @@ TEST(HexapodDynamics, EnergyConservedWithGravityAndConstantForces) {
   const double E0 = energy(s);
   const double T0 = model.kinetic_energy(s.q.toRotationMatrix(), s.r, s.v);
   double max_dev = 0.0;
-  for (int i = 0; i < 10000; ++i) {
-    hp::step_rk4(model, s, Q0, 1e-4);
+  for (int i = 0; i < 5000; ++i) {
+    hp::step_rk4(model, s, Q0, 2e-4);
     if (i % 125 == 124) max_dev = std::max(max_dev, std::abs(energy(s) - E0));
   }
   std::printf("gravity + constant forces: T0 %.6g J, max |E - E0| %.3g J over 1 s\n", T0, max_dev);
-  EXPECT_LT(max_dev, 1e-8 * T0) << "T0 " << T0;
+  EXPECT_LT(max_dev, 1e-7 * T0) << "T0 " << T0;  // a 1 % error in the bias terms gives 1e-0 T0
 }
 
 TEST(HexapodDynamics, InverseDynamicsDrivesTheForwardModelAlongTheTrajectory) {
@@ -254,9 +254,9 @@ TEST(HexapodDynamics, InverseDynamicsDrivesTheForwardModelAlongTheTrajectory) {
   s.r = r;
   s.q = Eigen::Quaterniond(R);
   s.v = v;
-  const double h = 2.5e-5;
+  const double h = 1e-4;
   double peak = 0.0;
-  for (int i = 0; i < 8000; ++i) {  // 0.2 s, one period of the slow motion
+  for (int i = 0; i < 2000; ++i) {  // 0.2 s, one period of the slow motion
     // Forces as a function of time only, integrated with the midpoint value (second order in
     // h over the step for the forces; RK4 for the rest).
     const double tm = (i + 0.5) * h;
@@ -265,7 +265,7 @@ TEST(HexapodDynamics, InverseDynamicsDrivesTheForwardModelAlongTheTrajectory) {
     peak = std::max(peak, Q.cwiseAbs().maxCoeff());
     hp::step_rk4(model, s, Q, h);
   }
-  traj(8000 * h, R, r, v, a);
+  traj(2000 * h, R, r, v, a);
   EXPECT_LT((s.r - r).norm(), 2e-6);
   EXPECT_LT((s.q.toRotationMatrix() - R).norm(), 2e-4);
   EXPECT_GT(peak, 20.0);

@@ -387,6 +387,17 @@ class Plant {
 
   bool all_stopped() const { return node_.stopped_axes() == kAxes; }
 
+  /// Lockstep on the user-space bus: fewer nodes than at NMT start (the firmware process left;
+  /// the bus logger or another node leaving counts too). A leaving node's frames that had not won
+  /// the bus are discarded, so an NMT stop sent just before leaving may never arrive: waiting
+  /// for it would only run into the wall-clock guard, watchdog_cycles times.
+  bool firmware_departed() {
+    if (sim_ == nullptr || joined_at_start_ == 0) return false;
+    // checked on the wall clock every few waits only (joined_nodes() takes the bus mutex)
+    if (++departure_polls_ % 64 != 0) return false;
+    return sim_->joined_nodes() < joined_at_start_;
+  }
+
   void finish() {
     for (std::size_t i = 0; i < kAxes; ++i) {
       const plant::AxisCounters& c = node_.counters(i);
@@ -457,9 +468,10 @@ class Plant {
 
   struct WaitResult {
     bool complete = false;
-    bool late = false;   ///< timing model: the commands were (or will be) on the bus only after
-                         ///< the virtual deadline
-    bool guard = false;  ///< the wall-clock guard expired
+    bool late = false;      ///< timing model: the commands were (or will be) on the bus only after
+                            ///< the virtual deadline
+    bool guard = false;     ///< the wall-clock guard expired
+    bool departed = false;  ///< a node left the user-space bus (see firmware_departed())
     std::uint32_t frames = 0;
   };
 
@@ -484,6 +496,10 @@ class Plant {
         return w;
       }
       if (stop_.load()) return w;
+      if (firmware_departed()) {
+        w.departed = true;
+        return w;
+      }
       if (timing_virtual_) {
         const std::int64_t nd = sim_->next_delivery_ns();
         if (nd != kNoTime) {
@@ -514,6 +530,7 @@ class Plant {
   void run_lockstep() {
     if (!boot_lockstep()) return;
     pacer_.start_pacing();
+    joined_at_start_ = sim_ != nullptr ? sim_->joined_nodes() : 0;
     const std::int64_t start = bus_now(0);
     const std::int64_t t0 = (start + period_ns_ - 1) / period_ns_ * period_ns_;
     const double run_s = cfg_.duration_s + 2.0;
@@ -572,6 +589,20 @@ class Plant {
                      ": no command from every operational drive within %.3g s "
                      "(plant.lockstep_guard_s): a missed command",
                      k, cfg_.lockstep_guard_s);
+      }
+      if (w.departed) {
+        bool enabled = false;
+        for (std::size_t i = 0; i < kAxes; ++i)
+          enabled = enabled || node_.state_machine(i).torque_enabled();
+        if (enabled) {
+          fault("the firmware left the bus (cycle %" PRIu64 ") with drives still enabled", k);
+        } else {
+          info("the firmware left the bus after cycle %" PRIu64
+               " with every drive disabled (frames it queued last did not win the bus before it "
+               "left, e.g. NMT stop): end of the run",
+               k);
+        }
+        return;
       }
       silent = w.guard && w.frames == 0 ? silent + 1 : 0;
       // Heartbeats go out once the firmware is done with the cycle: queued earlier they would
@@ -695,7 +726,10 @@ class Plant {
   Mat3 fk_R_ = Mat3::Identity();
   Vec3 fk_r_ = Vec3::Zero();
   bool frozen_ = false;
-  bool r_prev_sync_ = false;  ///< real time: a SYNC was handled since the last heartbeat release
+  bool r_prev_sync_ = false;
+  std::size_t joined_at_start_ = 0;
+  std::uint64_t departure_polls_ =
+      0;  ///< real time: a SYNC was handled since the last heartbeat release
   Row row_;
 
   std::array<double, kAxes> setpoint_{};  ///< force setpoints latched for the current interval
