@@ -4,3 +4,20 @@ mc_add_gtest(NAME cycle_syscall_test
   SOURCES syscall_test.cpp
   LIBS fw_runtime fw_control hal_linux
   LABELS unit runtime)
+
+# Lockstep determinism under load (a busy process per core) and with the user-space bus's
+# timing model on and off (tools/hil runs of this tree's binaries; label hil: release tree).
+set(_hil_bins
+  ${PROJECT_BINARY_DIR}/plant_sim/arm2_plant/arm2-plant
+  ${PROJECT_BINARY_DIR}/firmware/apps/arm2/arm2-firmware
+  ${PROJECT_BINARY_DIR}/tools/canlog/canlog
+  ${PROJECT_BINARY_DIR}/tools/candecode/candecode)
+foreach(c loaded timing)
+  add_test(NAME timing.determinism_${c}
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/determinism_test.py --bin ${PROJECT_BINARY_DIR}
+            --work ${CMAKE_CURRENT_BINARY_DIR}/determinism_${c} ${c})
+  set_tests_properties(timing.determinism_${c} PROPERTIES LABELS "hil;timing" TIMEOUT 400
+    REQUIRED_FILES "${_hil_bins}")
+endforeach()
+# the loaded case keeps every core busy on purpose
+set_tests_properties(timing.determinism_loaded PROPERTIES RUN_SERIAL TRUE)
