@@ -21,3 +21,10 @@ foreach(c loaded timing)
 endforeach()
 # the loaded case keeps every core busy on purpose
 set_tests_properties(timing.determinism_loaded PROPERTIES RUN_SERIAL TRUE)
+
+# tools/cycle-report runs (1 s real-time runs of two scenarios) and its figures are consistent.
+add_test(NAME timing.cycle_report
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cycle_report_test.py --bin ${PROJECT_BINARY_DIR}
+          --work ${CMAKE_CURRENT_BINARY_DIR}/cycle_report)
+set_tests_properties(timing.cycle_report PROPERTIES LABELS "timing" TIMEOUT 300 RUN_SERIAL TRUE
+  REQUIRED_FILES "${_hil_bins}")
