@@ -100,13 +100,14 @@ def read_csv(path):
     return {n: data[:, i] for i, n in enumerate(header)}
 
 
-def hil(ctx, scenario, controller, name, *sets, timeout=240):
+def hil(ctx, scenario, controller, name, *sets, extra=(), timeout=240):
     out = os.path.join(ctx.work, name)
     shutil.rmtree(out, ignore_errors=True)
     cmd = [HIL, "run", scenario, "--controller", controller, "--no-build", "--bin", ctx.bin,
            "--out", out, "--no-plots"]
     for s in sets:
         cmd += ["--set", s]
+    cmd += list(extra)
     print("$ " + " ".join(cmd), flush=True)
     t0 = time.monotonic()
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
@@ -424,6 +425,35 @@ def case_push_off(ctx):
         check(int(((r.f("flags").astype(np.int64) & 1) != 0).sum()) == 0,
               "%s: the psi guard was never needed" % name)
         check_passive(r, name)
+    # Lockstep runs are reproducible: the same seed gives the same logs (hash over plant.csv,
+    # firmware.csv without compute_ns and the bus log, recomputed here).
+    hashes = []
+    for i in (1, 2):
+        r = hil(ctx, "lwr-folding", "gac", "repeat-%d" % i, "human.noise_force=2",
+                extra=("--seed", "11", "--duration", "1.5"))
+        hashes.append(log_hash(r.out))
+    check(hashes[0] == hashes[1], "two lockstep runs with seed 11: the same log hash %s" %
+          hashes[0][:16])
+
+
+def log_hash(out):
+    import hashlib
+    h = hashlib.sha256()
+    with open(os.path.join(out, "plant.csv"), "rb") as f:
+        h.update(f.read())
+    with open(os.path.join(out, "firmware.csv"), "rb") as f:
+        lines = f.read().split(b"\n")
+    drop = lines[0].split(b",").index(b"compute_ns")
+    for line in lines:
+        fields = line.split(b",")
+        if len(fields) > drop:
+            del fields[drop]
+        h.update(b",".join(fields) + b"\n")
+    with open(os.path.join(out, "bus.candump.log"), "rb") as f:
+        for line in f:
+            parts = line.split(b" ", 2)
+            h.update(parts[0] + b" " + parts[2] if len(parts) == 3 else line)
+    return h.hexdigest()
 
 
 CASES = {"cutting": case_cutting, "folding": case_folding, "push_off": case_push_off}

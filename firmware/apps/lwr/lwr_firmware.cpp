@@ -79,7 +79,7 @@ constexpr hal::ParamSpec kParams[] = {
      "folding phase 2: 0 at task.switch_s, 1 when the tool rests at the end of phase 1, 2 never"},
     {"task.switch_s", "s", 4.5, 0.0, 3600.0, false, "folding: RUN time of the scheduled switch"},
     {"task.switch_speed", "m/s", 0.005, 0.0, 10.0, false,
-     "folding, switch at rest: speed below which the tool rests"},
+     "folding, switch at rest: speed (low-passed, 0.1 s) below which the tool rests"},
     {"task.switch_hold_s", "s", 0.3, 0.0, 60.0, false, "folding, switch at rest: rest duration"},
     {"task.switch_min_s", "s", 1.0, 0.0, 3600.0, false,
      "folding, switch at rest: not before this RUN time"},
@@ -93,6 +93,7 @@ constexpr const char* kTelemetry[] = {
 static_assert(sizeof(kTelemetry) / sizeof(kTelemetry[0]) <= runtime::kMaxTelemetry);
 
 constexpr const char* kTimingColumns[] = {"cycle", "nearest_ns", "step_ns"};
+constexpr double kRestFilterS = 0.1;  ///< low-pass of the tool speed for the rest detection
 
 double flight_storage[kFlightRecorderCycles * kRecordColumns];
 
@@ -308,8 +309,12 @@ void LwrLaw::maybe_switch(const runtime::ControlInput& in, const models::lwr4::J
     case PhaseSwitch::kAtTime: go = in.t_s >= cfg_.switch_s; break;
     case PhaseSwitch::kAtRest: {
       // The speed of the previous step's tool velocity (the measured state of the last cycle).
+      // The measured speed is a difference quotient of encoder counts (a few mm/s of
+      // quantisation noise at the tool): low-passed with a 0.1 s time constant first.
       const double speed = command().v.head<3>().norm();
-      if (in.t_s >= cfg_.switch_min_s && speed < cfg_.switch_speed) {
+      const double a = std::min(1.0, in.period_s / kRestFilterS);
+      rest_speed_ += a * (speed - rest_speed_);
+      if (in.t_s >= cfg_.switch_min_s && rest_speed_ < cfg_.switch_speed) {
         if (slow_since_s_ < 0.0) slow_since_s_ = in.t_s;
         go = in.t_s - slow_since_s_ >= cfg_.switch_hold_s;
       } else {

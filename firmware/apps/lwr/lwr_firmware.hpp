@@ -32,8 +32,9 @@ enum class TaskKind : std::uint8_t { kCutting = 0, kFolding = 1 };
 /// Folding: when phase 2 (rotation about the contact line) begins.
 ///  kAtTime: at RUN time task.switch_s (the operator's key press, scheduled);
 ///  kAtRest: at the end of phase 1, taken as the tool coming to rest: after task.switch_min_s,
-///           the first time the tool's speed has stayed below task.switch_speed for
-///           task.switch_hold_s;
+///           the first time the tool's speed (measured, low-passed with 0.1 s) has stayed below
+///           task.switch_speed for task.switch_hold_s (the hand's wobble keeps the default hand
+///           moving: the scenarios use kAtTime);
 ///  kNever:  phase 1 only.
 enum class PhaseSwitch : std::uint8_t { kAtTime = 0, kAtRest = 1, kNever = 2 };
 
@@ -145,6 +146,7 @@ class LwrLaw final : public runtime::ControlLaw {
   control::GravityCompensationController gc_;
   std::uint64_t ft_seen_ = 0;
   double slow_since_s_ = -1.0;
+  double rest_speed_ = 1.0;  ///< low-passed tool speed [m/s] (starts high: not at rest)
   double switch_t_s_ = -1.0;
   bool switch_now_ = false;
   runtime::LatencyHistogram nearest_hist_{};
