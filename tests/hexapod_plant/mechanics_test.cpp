@@ -173,15 +173,15 @@ TEST(HexapodDynamics, StaticEquilibriumAtHomeByHand) {
 
 TEST(HexapodDynamics, EnergyConservedWithoutFrictionAndForce) {
   // No gravity, no force, no friction: free motion, 1/2 v^T M v constant. 2 s in steps of
-  // 2e-4 s (eight times the plant's default step: the bound holds with margin even so).
+  // 4e-4 s (16 times the plant's default step: the bound holds with margin even so).
   const hp::Hexapod model(no_friction(false));
   hp::Vec6 v0;
   v0 << 0.01, -0.008, 0.006, 0.05, -0.04, 0.06;
   hp::State s = hp::state_from_pose(pose(0.0, 0.0, 0.45, 0, 0, 0), v0);
   const double E0 = model.kinetic_energy(s.q.toRotationMatrix(), s.r, s.v);
   double max_dev = 0.0;
-  for (int i = 0; i < 10000; ++i) {
-    hp::step_rk4(model, s, hp::Vec6::Zero(), 2e-4);
+  for (int i = 0; i < 5000; ++i) {
+    hp::step_rk4(model, s, hp::Vec6::Zero(), 4e-4);
     if (i % 125 == 124) {
       const double E = model.kinetic_energy(s.q.toRotationMatrix(), s.r, s.v);
       max_dev = std::max(max_dev, std::abs(E - E0));
