@@ -428,6 +428,12 @@ class Plant {
            protocol::to_string(node_.state_machine(i).state()),
            protocol::to_string(node_.nmt(i).state()), position_[i]);
     }
+    if (!cfg_.lockstep) {
+      info(
+          "real time: %.6f s integrated beyond SYNCs that came early, taken off the next "
+          "intervals (%.6f s left over at the end)",
+          ahead_excess_s_, carry_s_);
+    }
     info("status %s", stats_.status.c_str());
   }
 
@@ -660,7 +666,19 @@ class Plant {
             t0 = t;
           } else {
             interval = static_cast<double>(t - t_prev) * 1e-9;
-            integrate(interval);
+            // Integrated ahead after the previous SYNC (below): only the rest of the measured
+            // interval. A SYNC that came early leaves the plant ahead by the difference: carried
+            // over and taken off the next integration ahead, so the plant's time follows the
+            // SYNCs' on average (ahead_excess_s_ sums it for the log).
+            const double rest = interval - ahead_s_ - carry_s_;
+            carry_s_ = 0.0;
+            if (rest > 1e-9) {
+              integrate(rest);
+            } else if (rest < -1e-9) {
+              carry_s_ = -rest;
+              ahead_excess_s_ += -rest;
+            }
+            ahead_s_ = 0.0;
           }
           t_prev = t;
           last_sync_wall = now;
@@ -672,6 +690,12 @@ class Plant {
             info("run ended by the stroke fault after %" PRIu64 " cycles", stats_.cycles);
             return;
           }
+          // The force for [t_k, t_k+1) is latched now: integrate the nominal period at once, so
+          // that the next SYNC's feedback leaves without the integration's compute time (the
+          // hexapod's 20 RK4 steps per period take a few hundred us).
+          ahead_s_ = std::max(0.0, cfg_.period_s - carry_s_);
+          carry_s_ -= cfg_.period_s - ahead_s_;
+          integrate(ahead_s_);
           progress(last_t_s_, false);
         }
       }
@@ -728,6 +752,9 @@ class Plant {
   bool frozen_ = false;
   bool r_prev_sync_ = false;
   std::size_t joined_at_start_ = 0;
+  double ahead_s_ = 0.0;         ///< real time: integrated beyond the last SYNC [s]
+  double ahead_excess_s_ = 0.0;  ///< real time: total integrated past SYNCs that came early [s]
+  double carry_s_ = 0.0;         ///< real time: ahead of the last SYNC, still to be taken off [s]
   std::uint64_t departure_polls_ =
       0;  ///< real time: a SYNC was handled since the last heartbeat release
   Row row_;

@@ -14,7 +14,11 @@
 //      sensor), actual force; one ground-truth row;
 //   4. SYNC (lockstep only) and the feedback frames;
 //   5. lockstep: wait for the commands; then integrate [t_k, t_k+1) (RK4, plant.dt).
-//      real time: wait for the next SYNC; integrate the measured interval, then continue at 2.
+//      real time: integrate one nominal period at once (the force of [t_k, t_k+1) is latched
+//      at t_k), then wait for the next SYNC; there integrate what the measured interval has
+//      beyond that (a SYNC that came early leaves the plant ahead: carried over and taken off
+//      the next period), then continue at 2. So the feedback leaves right after SYNC, without
+//      the integration's compute time (20 RK4 steps of the 13 bodies, a few hundred us).
 // A strut outside its stroke [plant.stroke_min, plant.stroke_max] (or a non-finite state) is a
 // fault: every drive faults (torque off, EMCY), the mechanics are frozen and the run ends.
 #pragma once
