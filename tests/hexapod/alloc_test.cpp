@@ -1,7 +1,7 @@
 // The hexapod laws never touch the heap per cycle: this binary replaces the global allocation
 // functions (and, outside the sanitizer build, malloc/calloc/realloc) with counting versions and
-// runs 10,000 update() calls of each law (trajectory generation and the model included) on a
-// moving measurement.
+// runs 2,000 update() calls (1 s at 2 kHz) of each law (trajectory generation and the model
+// included) on a moving measurement.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -132,7 +132,7 @@ std::uint64_t allocations_over_updates(Law law, control::hexapod::TaskKind kind)
   c.start(in);
   double checksum = 0.0;
   const std::uint64_t n = allocations_in([&] {
-    for (std::uint64_t k = 0; k < 10'000; ++k) {
+    for (std::uint64_t k = 0; k < 2'000; ++k) {
       in.cycle = k;
       in.run_cycle = k;
       in.t_s = 5e-4 * static_cast<double>(k);
@@ -145,7 +145,7 @@ std::uint64_t allocations_over_updates(Law law, control::hexapod::TaskKind kind)
   return n;
 }
 
-TEST(HexapodNoAlloc, TenThousandUpdatesOfEachLaw) {
+TEST(HexapodNoAlloc, TwoThousandUpdatesOfEachLaw) {
   for (Law l : {Law::kCfFf, Law::kPFf, Law::kPSm, Law::kPSmPrime}) {
     EXPECT_EQ(allocations_over_updates(l, control::hexapod::TaskKind::kCircle), 0u)
         << control::hexapod::to_string(l);

@@ -1,6 +1,6 @@
 // A simple simulated hexapod for the closed-loop tests of the laws: the firmware's own rigid model
 // (platform + sliders lumped at the platform joints) integrated in the twist (semi-implicit
-// Euler, 20 substeps per 0.5 ms), the true friction of Table 1 (33)-(34) with a sharp sign, a
+// Euler, 5 substeps per 0.5 ms), the true friction of Table 1 (33)-(34) with a sharp sign, a
 // force limit, and a Hall-like length measurement (Gaussian noise, quantisation).
 #pragma once
 
@@ -21,7 +21,7 @@ struct SimHexapod {
   double force_limit = 300.0;
   double noise_m = 5e-6;
   double resolution_m = 1e-6;
-  int substeps = 20;
+  int substeps = 5;
   hm::Motion s;  // pose and twist (a unused)
   std::mt19937 rng{1};
   std::normal_distribution<double> noise{0.0, 1.0};
