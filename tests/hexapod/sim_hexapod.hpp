@@ -1,5 +1,5 @@
 // A simple simulated hexapod for the closed-loop tests of the laws: the firmware's own rigid model
-// (platform + sliders lumped at the platform joints) integrated in the twist (semi-implicit
+// (platform + lumped strut masses at the platform joints) integrated in the twist (semi-implicit
 // Euler, 5 substeps per 0.5 ms), the true friction of Table 1 (33)-(34) with a sharp sign, a
 // force limit, and a Hall-like length measurement (Gaussian noise, quantisation).
 #pragma once
