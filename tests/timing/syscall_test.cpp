@@ -33,6 +33,18 @@
 
 namespace {
 
+/// Leaves the child at once with the bare exit_group instruction: _exit() and syscall() go
+/// through the sanitizer runtimes, whose own calls (sigaltstack, gettid, mmap) the filter
+/// refuses. Deliberately not [[noreturn]]: AddressSanitizer instruments calls of noreturn
+/// functions with a stack unpoisoning that calls sigaltstack().
+void child_exit(int code) {
+#if defined(__x86_64__)
+  __asm__ volatile("syscall" : : "a"(__NR_exit_group), "D"(code) : "rcx", "r11", "memory");
+#else
+  _exit(code);
+#endif
+}
+
 constexpr std::uint64_t kWindowStart = 100;
 constexpr std::uint64_t kWindowCycles = 10'000;
 
@@ -106,12 +118,12 @@ class WindowLaw final : public runtime::ControlLaw {
       r.trapped = g_trapped.load();
       std::memcpy(r.first_numbers, g_numbers, sizeof(g_numbers));
       r.cycles = kWindowCycles;
-      if (::write(fd_, &r, sizeof(r)) != static_cast<ssize_t>(sizeof(r))) _exit(3);
-      _exit(0);
+      if (::write(fd_, &r, sizeof(r)) != static_cast<ssize_t>(sizeof(r))) child_exit(3);
+      child_exit(0);
     }
     inner_.update(in, out);
     if (plant_call_ && calls_ == kWindowStart + kWindowCycles / 2) (void)::getppid();
-    if (calls_ == kWindowStart && !install_filter(fd_)) _exit(2);
+    if (calls_ == kWindowStart && !install_filter(fd_)) child_exit(2);
   }
 
  private:
@@ -155,7 +167,7 @@ Report run_child(runtime::Mode mode, bool plant_call) {
     std::vector<double> flight(256 * runtime::CyclicExecutive::kMaxColumns);
     auto ex = std::make_unique<runtime::CyclicExecutive>(h->platform, cfg, law, flight);
     (void)ex->run();
-    _exit(4);  // the window did not complete
+    child_exit(4);  // the window did not complete
   }
   ::close(fds[1]);
   Report got;
@@ -166,7 +178,8 @@ Report run_child(runtime::Mode mode, bool plant_call) {
   if (n == static_cast<ssize_t>(sizeof(got)) && WIFEXITED(status) && WEXITSTATUS(status) == 0) {
     return got;
   }
-  ADD_FAILURE() << "child: read " << n << " bytes, exit status " << status;
+  ADD_FAILURE() << "child: read " << n << " bytes, exit status " << status << ", trapped "
+                << got.trapped << " (first " << got.first_numbers[0] << ")";
   return r;
 }
 
