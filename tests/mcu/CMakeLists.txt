@@ -23,10 +23,10 @@ foreach(preset cortex-m7 cortex-m4f)
     PASS_REGULAR_EXPRESSION "FAIL planted failure.*mcu selftest: 1 failures.*exit status 1")
 endforeach()
 
-# Golden vectors (firmware/apps/mcu_golden): every law on both FPU targets replays the
-# committed vectors and must agree with the host within its tolerance (exit status 0, the
-# report line says PASS).
-foreach(preset cortex-m7 cortex-m4f)
+# Golden vectors (firmware/apps/mcu_golden): every law on both FPU targets, and on the FPU-less
+# M3 (double in software, as on the M4F), replays the committed vectors and must agree with the
+# host within its tolerance (exit status 0, the report line says PASS).
+foreach(preset cortex-m7 cortex-m4f cortex-m3)
   foreach(law contour_index tn_normal computed_torque joint_pd virtual_constraint)
     mc_mcu_run_command(cmd ${preset} mcu_golden_${law})
     add_test(NAME mcu.${preset}.golden.${law} COMMAND ${cmd})

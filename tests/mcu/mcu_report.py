@@ -4,8 +4,8 @@ clock and cycles-per-instruction, flash and RAM from the ELF, margin against the
 
   tests/mcu/mcu_report.py [--build-prefix PREFIX] [--json FILE] [--check]
 
-Runs tools/mcu-run for every golden image on cortex-m7 and cortex-m4f and the fixed-point image
-on cortex-m3 (PREFIX + m7/m4f/m3 as build trees, default build/<preset>), reads each image's
+Runs tools/mcu-run for every golden image on cortex-m7, cortex-m4f and cortex-m3 and the
+fixed-point image on cortex-m3 (PREFIX + m7/m4f/m3 as build trees, default build/<preset>), reads each image's
 report line and `arm-none-eabi-size -A` of its ELF, prints a Markdown table and writes JSON.
 Flash = vector table + code + read-only data + initialised data, minus the golden vectors the
 image carries (reported by the image); RAM = .data + .bss without the 64 KiB stack reservation.
@@ -92,7 +92,7 @@ def main():
         return 77
     rows = []
     problems = []
-    for preset in ("cortex-m7", "cortex-m4f"):
+    for preset in ("cortex-m7", "cortex-m4f", "cortex-m3"):
         for law in LAWS:
             rc, out, elf = run_image(preset, "mcu_golden_" + law, a.build_prefix)
             m = GOLDEN_RE.search(out)

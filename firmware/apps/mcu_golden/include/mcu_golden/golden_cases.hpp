@@ -8,12 +8,13 @@
 //
 // Tolerances. The laws are written in double; the MCU images run them in double too (hardware
 // double on the M7's FPv5-D16, software double from libgcc on the M4F, whose FPU is single
-// precision), so the replay does not measure a precision loss but the differences between two
-// IEEE double implementations of the same expressions: GCC contracts a * b + c into fused
-// multiply-adds where the FPU has them (vfma.f64 on the M7; the x86-64 host build has none),
-// and newlib's sin/cos/atan2/exp/sqrt are not glibc's (both within an ulp or so, not always the
-// same ulp). Each difference is a few 1e-16 relative; the laws' integrators, the adaptation and
-// the nearest-pose search carry it from step to step. Measured over the committed vectors
+// precision, and on the FPU-less M3), so the replay does not measure a precision loss but the
+// differences between two IEEE double implementations of the same expressions: GCC contracts a * b
+// + c into fused multiply-adds where the FPU has them (vfma.f64 on the M7; the x86-64 host build
+// has none), and newlib's sin/cos/atan2/exp/sqrt are not glibc's (both within an ulp or so, not
+// always the same ulp). Each difference is a few 1e-16 relative; the laws' integrators, the
+// adaptation and the nearest-pose search carry it from step to step. Measured over the committed
+// vectors
 // (`ctest -L mcu`, M7 and M4F): at most 3.9e-13 N m (relative 3.9e-12) for the 2-link laws and
 // 6.4e-12 N m (relative 2.4e-10) for the virtual-constraint law. The tolerances below,
 // |out - ref| <= 1e-9 N m + 1e-9 |ref|, are two to three decades above that and far below what
