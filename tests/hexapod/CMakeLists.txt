@@ -23,10 +23,13 @@ mc_add_gtest(NAME hexapod_law_test
   LIBS fw_hexapod_control
   LABELS unit hexapod)
 
+# Closed loops over simulated seconds on a firmware-side hexapod: about 1 s per run in the
+# release tree but some 18 s per run under ASan+UBSan, so not in the sanitizer pass (label unit);
+# the release pass runs it.
 mc_add_gtest(NAME hexapod_closed_loop_test
   SOURCES closed_loop_test.cpp
   LIBS fw_hexapod_control
-  LABELS unit hexapod
+  LABELS hexapod closedloop
   TIMEOUT 600)
 
 # Separate binary: it replaces the global allocation functions to count heap use.

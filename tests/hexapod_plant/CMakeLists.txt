@@ -19,29 +19,26 @@ target_compile_definitions(hexapod_plant_process_test PRIVATE
 # with the four controllers each, on the plant process and firmware image of this build tree.
 # One CTest test per case of hil_hexapod_test.py; run folders below the build tree. About 100 s
 # of wall time together. The seed's claims are hard checks (--claims) where the firmware's
-# default tuning reproduces them today: the square. On the circle P-SM (Table 2, epsilon x 2)
-# is worse than P-FF and CF-FF beats P-FF, and P-SM' is unstable, so the circle and offset cases
-# check everything else and print the claims; the *_claims tests run the same with the claims as
-# checks and are disabled until the firmware's tuning reproduces them (enable them then).
+# default tuning reproduces them today: the square. On the circle CF-FF beats P-FF, and P-SM' is
+# unstable with the bus's one-period command latency, so the circle and offset cases check
+# everything else and print the claims with their numbers (hil_hexapod_test.py --claims turns
+# them into checks; the seed 003 section of the README lists what does not hold yet).
 set(_hex_test ${CMAKE_CURRENT_SOURCE_DIR}/hil_hexapod_test.py)
 set(_hex_bins
   ${PROJECT_BINARY_DIR}/plant_sim/hexapod_plant/hexapod-plant
   ${PROJECT_BINARY_DIR}/firmware/apps/hexapod/hexapod-firmware
   ${PROJECT_BINARY_DIR}/tools/canlog/canlog
   ${PROJECT_BINARY_DIR}/tools/candecode/candecode)
-# name case extra-argument disabled
+# name case extra-argument
 set(_hex_cases
-  "square square --claims FALSE"
-  "circle circle - FALSE"
-  "offset offset - FALSE"
-  "circle_claims circle --claims TRUE"
-  "offset_claims offset --claims TRUE")
+  "square square --claims"
+  "circle circle -"
+  "offset offset -")
 foreach(c IN LISTS _hex_cases)
   separate_arguments(c)
   list(GET c 0 _name)
   list(GET c 1 _case)
   list(GET c 2 _extra)
-  list(GET c 3 _disabled)
   if(_extra STREQUAL "-")
     set(_extra "")
   endif()
@@ -49,5 +46,5 @@ foreach(c IN LISTS _hex_cases)
     COMMAND ${_hex_test} --bin ${PROJECT_BINARY_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/${_name}
             ${_extra} ${_case})
   set_tests_properties(hil_hexapod.${_name} PROPERTIES LABELS "hil;hexapod" TIMEOUT 240
-                       REQUIRED_FILES "${_hex_bins}" DISABLED ${_disabled})
+                       REQUIRED_FILES "${_hex_bins}")
 endforeach()
