@@ -6,14 +6,23 @@
 # firmware processes (the test checks them against the scenario's module in tools/hil_lib), then
 # any further `tools/hil run` options for both runs. Under emulation a control cycle takes about
 # 3 to 15 ms of wall time (the host's load decides): keep the VM's share of the test under about
-# a minute in all, hence the shorter runs.
+# a minute in all, hence the shorter runs (measured: arm2-track 2 s in 4 to 5 s of the guest's
+# time, lwr-cutting 1 s in 21 s: its plant integrates at 10 kHz; the whole test 38 s).
 set(HIL_VCAN_SCENARIOS
   # scenario    plant target  firmware target  options
   "arm2-track   arm2-plant    arm2-firmware    --duration 2"
+  "lwr-cutting  lwr-plant     lwr-firmware     --duration 1"
 )
 
-# Static twins of the processes for the VM's initramfs (no shared libraries there). Sanitizer
-# runtimes do not link statically: sanitizer builds leave the test out.
+# Targets that cannot be linked statically: lwr-plant links Orocos KDL, which Debian ships as a
+# shared library only (liborocos-kdl.so). The guest gets their normal, dynamically linked binary;
+# run-vcan-vm.sh --copy puts the libraries ldd lists (and the dynamic loader) at the same paths
+# as on the host into the guest, where the loader finds them in its default directories.
+set(HIL_VCAN_DYNAMIC_TARGETS lwr-plant)
+
+# Static twins of the processes for the VM's initramfs (no need for their shared libraries
+# there), but for HIL_VCAN_DYNAMIC_TARGETS. Sanitizer runtimes do not link statically: sanitizer
+# builds leave the test out.
 if(MC_SANITIZE)
   return()
 endif()
@@ -29,7 +38,20 @@ endif()
 # mc_static_twin(TARGET): an executable TARGET-static, linked with -static, built from the same
 # sources with the same compile settings and libraries as TARGET (read from its properties, so the
 # twin follows the original), written as static/TARGET in this build directory.
+# A target of HIL_VCAN_DYNAMIC_TARGETS gets no twin: hil_vcan_bin(TARGET VAR) sets VAR to the
+# target that goes into the guest (TARGET-static or TARGET itself).
+function(hil_vcan_bin tgt var)
+  if(tgt IN_LIST HIL_VCAN_DYNAMIC_TARGETS)
+    set(${var} ${tgt} PARENT_SCOPE)
+  else()
+    set(${var} ${tgt}-static PARENT_SCOPE)
+  endif()
+endfunction()
+
 function(mc_static_twin tgt)
+  if(tgt IN_LIST HIL_VCAN_DYNAMIC_TARGETS)
+    return()
+  endif()
   set(twin ${tgt}-static)
   if(TARGET ${twin})
     return()
@@ -81,11 +103,13 @@ foreach(line IN LISTS HIL_VCAN_SCENARIOS)
   list(JOIN options " " options)
   mc_static_twin(${plant})
   mc_static_twin(${firmware})
-  list(APPEND _twins ${plant}-static ${firmware}-static)
+  hil_vcan_bin(${plant} plant_vm)
+  hil_vcan_bin(${firmware} firmware_vm)
+  list(APPEND _twins ${plant_vm} ${firmware_vm})
   list(APPEND _args --scenario
-       "${scenario}:${plant}:${firmware}:$<TARGET_FILE:${plant}-static>:$<TARGET_FILE:${firmware}-static>:${options}")
+       "${scenario}:${plant}:${firmware}:$<TARGET_FILE:${plant_vm}>:$<TARGET_FILE:${firmware_vm}>:${options}")
   list(APPEND _files $<TARGET_FILE:${plant}> $<TARGET_FILE:${firmware}>
-       $<TARGET_FILE:${plant}-static> $<TARGET_FILE:${firmware}-static>)
+       $<TARGET_FILE:${plant_vm}> $<TARGET_FILE:${firmware_vm}>)
 endforeach()
 list(REMOVE_DUPLICATES _twins)
 

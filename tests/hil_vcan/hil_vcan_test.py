@@ -3,7 +3,7 @@
 kernel under qemu (tools/vcan-vm), against the same scenarios over the user-space bus on the host.
 
     hil_vcan_test.py --bin BUILD_DIR --work DIR --canlog-static FILE [--vm-cache DIR]
-                     --scenario NAME:PLANT:FIRMWARE:PLANT_STATIC:FIRMWARE_STATIC[:OPTIONS] ...
+                     --scenario NAME:PLANT:FIRMWARE:PLANT_VM:FIRMWARE_VM[:OPTIONS] ...
 
 OPTIONS: further `tools/hil run` options of that scenario, e.g. "--duration 2" (a run under
 emulation takes about 3 to 15 ms of wall time per control cycle, depending on the host's load).
@@ -17,16 +17,26 @@ Per scenario:
     standing in for the processes (their --list-params / --check-params still answered by the
     real binaries), so nothing of cli.py is reproduced here; they must equal those of the host
     run but for the --bus value and the run folder;
- 3. one VM boot runs every scenario with exactly those command lines (static twins of the same
-    targets in /usr/bin, the run folder /tmp/runs/NAME), can-utils' candump -L capturing vcan0,
-    and brings the run folders back over a 9p share (tools/vcan-vm/hil-guest.sh).
+ 3. one VM boot runs every scenario with exactly those command lines (in /usr/bin static twins of
+    the same targets, or the binaries themselves for those that do not link statically; the run
+    folder /tmp/runs/NAME), can-utils' candump -L capturing vcan0, and brings the run folders
+    back over a 9p share (tools/vcan-vm/hil-guest.sh).
 Checks: every process of the guest run exited 0 and both stats files say ok; the command lines
-run in the guest are the runner's; log_sha256_frames of the guest run (tools/hil_lib/analysis.py
+run in the guest are the runner's; the scenario's metrics (its module in tools/hil_lib) of the
+guest run equal the host run's but for the wall times the processes measured (NAME_us...);
+log_sha256_frames of the guest run (tools/hil_lib/analysis.py
 log_sha256 with bus_timestamps=False) equals the host run's; candump's capture holds the same
 frames in the same order as the run's own bus log, without drops; decoded with
 firmware/protocol/drive_protocol.dbc (parsed here, independently of the project's code) the
 command frames carry the effort commands the firmware logged in its RUN cycles and the feedback
 frames the statuswords, positions and velocities it logged, within the fixed-point resolution.
+Frames with identifiers the DBC does not have (lwr-cutting's F/T sensor frame 0x3A0) are not
+decoded: they are counted and printed, and checked only as raw frames (candump against the bus
+log, and through log_sha256_frames).
+
+Processes that cannot be linked statically (HIL_VCAN_DYNAMIC_TARGETS in CMakeLists.txt, e.g.
+lwr-plant with the shared Orocos KDL) go into the guest as their normal binaries, with the
+libraries and the dynamic loader ldd lists at the host's paths (run-vcan-vm.sh --copy).
 
 Exit status 0 passed, 1 failed, 77 skipped (qemu or the kernel package cannot be installed: the
 reason is printed), 2 usage.
@@ -351,6 +361,16 @@ def check_decoded(name, out_dir, dbc, frames):
         run_rows += phase == analysis.PHASE_RUN
     for b in bad[:10]:
         print("     %s" % b)
+    # frames whose identifier the DBC does not have (the LWR's F/T sensor frame 0x3A0, see
+    # firmware/apps/lwr): not decoded here; what covers them is the frame-by-frame equality of
+    # candump's capture with the run's bus log and log_sha256_frames (guest against host)
+    unknown = {}
+    for f in frames:
+        if (f[2], f[3]) not in dbc:
+            unknown[f[2]] = unknown.get(f[2], 0) + 1
+    if unknown:
+        print("     %s: not in the DBC, not decoded (checked only as raw frames): %s" % (
+            name, ", ".join("0x%X x %d" % kv for kv in sorted(unknown.items()))))
     check(not bad and counts["effort_cmd"] > 0 and counts["effort_cmd"] == run_rows * len(cols),
           "%s: candump decoded with the DBC matches firmware.csv: %d effort commands of %d RUN "
           "cycles (worst %.3f LSB), %d positions (worst %.3f LSB), %d velocities (worst %.3f LSB), "
@@ -368,7 +388,7 @@ def main():
     ap.add_argument("--work", required=True, help="work directory (emptied)")
     ap.add_argument("--canlog-static", required=True)
     ap.add_argument("--scenario", action="append", required=True,
-                    metavar="NAME:PLANT:FIRMWARE:PLANT_STATIC:FIRMWARE_STATIC[:OPTIONS]")
+                    metavar="NAME:PLANT:FIRMWARE:PLANT_VM:FIRMWARE_VM[:OPTIONS]")
     ap.add_argument("--vm-cache", help="run-vcan-vm.sh --cache (the unpacked kernel image)")
     ap.add_argument("--vm-timeout", type=float,
                     help="limit of the VM run (default 60 s + 120 s per scenario)")
@@ -492,7 +512,7 @@ def main():
                 copies.append(path)
     for path in copies[:1] + copies[2:]:
         if os.path.basename(path) not in dict(targets):
-            raise SystemExit("hil_vcan: static binary %s is not named after its target" % path)
+            raise SystemExit("hil_vcan: binary %s for the guest is not named after its target" % path)
     vm_timeout = args.vm_timeout or 60.0 + 120.0 * len(ready)
     cmd = ["bash", VM, "--work-dir", os.path.join(work, "vm"), "--share", share,
            "--timeout", "%g" % vm_timeout, "--env", "RUN_TIMEOUT_S=%d" % 110,
@@ -559,8 +579,13 @@ def main():
         metrics = guest_metrics(name, out, fws, pls, hs,
                                 {t: config.find_binary(bin_dir, t) for t in (j["plant"],
                                                                              j["firmware"])})
-        check(metrics == hs.get("metrics"), "%s: the scenario's metrics of the guest run equal the "
-              "host run's (%s)" % (name, metrics_line(metrics)))
+        host_metrics = hs.get("metrics") or {}
+        timed = sorted(k for k in set(metrics) | set(host_metrics) if is_wall_time(k))
+        check(set(metrics) == set(host_metrics) and
+              all(metrics[k] == host_metrics[k] for k in metrics if k not in timed),
+              "%s: the scenario's metrics of the guest run equal the host run's (%s), but for "
+              "%d wall-time measurements (%s)" % (name, metrics_line(metrics), len(timed),
+                                                  ", ".join(timed) or "none"))
         with open(os.path.join(work, name, "guest-summary.json"), "w") as f:
             json.dump({"scenario": name, "bus": option(j["guest_argv"]["plant"], "--bus"),
                        "status": "ok" if fws.get("status") == "ok" and pls.get("status") == "ok"
@@ -623,6 +648,12 @@ def guest_metrics(name, out, fw_stats, plant_stats, host_summary, bins):
         return sc.metrics(data)
     except Exception as e:  # reported by the comparison with the host run
         return {"note": "metrics failed: %s: %s" % (type(e).__name__, e)}
+
+
+def is_wall_time(key):
+    """A metric that is a wall time the process measured (NAME_us, NAME_us_p99, NAME_ns ...):
+    under emulation it differs from the host's, the rest of the metrics must not."""
+    return re.search(r"_(us|ns|ms)(_|$)", key) is not None
 
 
 def metrics_line(m):

@@ -15,7 +15,9 @@
 #   --no-install      never run apt-get (missing packages: skip)
 #   --keep            keep the temporary work directory
 #   --copy FILE       put FILE (a program: debug information stripped, the libraries ldd lists
-#                     copied along) into the guest's /usr/bin (repeatable)
+#                     and the dynamic loader copied along, at the host's paths, where the guest's
+#                     loader finds them in its default directories) into the guest's /usr/bin
+#                     (repeatable)
 #   --script FILE     a shell script, run in the guest with busybox sh after the binaries, in the
 #                     environment below; it passes when it exits 0 (repeatable)
 #   --share DIR       the host directory DIR appears read-write as /share in the guest (9p over
