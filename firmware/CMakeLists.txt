@@ -12,8 +12,9 @@ add_subdirectory(control)
 add_subdirectory(control/contour)
 add_subdirectory(apps)
 
-# Every other second-level directory with a CMakeLists.txt (for example control/<law>/,
-# models/<robot>/, trajectory/<kind>/), found by itself so that a new one needs no edit here.
+# Every other second-level directory (build configuration only: nothing here reaches the
+# firmware code) with a CMakeLists.txt (for example control/<law>/,
+# models/<robot>/, trajectory/<kind>/), found by itself, so that adding one needs no edit here.
 # apps/ adds its own subdirectories.
 set(_mc_fw_added math protocol control/virtual_constraint trajectory/phri_tasks models/lwr4
     runtime models trajectory trajectory/contour control control/contour apps)
