@@ -12,6 +12,13 @@
 // Telemetry per cycle (record columns): q1_ref, q2_ref, qd1_ref, qd2_ref. Outside RUN (idle())
 // the reference shown is the measured pose with zero velocity before the start, and the last
 // reference after the run.
+//
+// Scalar type (issue 8): JointPdGravityControllerT<S> computes the law in S (double, or float
+// for an MCU with a single-precision FPU); JointPdGravityController is the double
+// instantiation. The boundary stays double: gains and model are given in double (rounded to S
+// once), the executive's ControlInput/ControlOutput are double and converted at entry and exit,
+// and the reference generator (trajectory::BlendedSinusoid) runs in double, its sample rounded
+// to S. Both instantiations are compiled in joint_pd_gravity_controller.cpp.
 #pragma once
 
 #include <array>
@@ -31,14 +38,17 @@ struct JointPdGravityGains {
   bool gravity_comp = true;
 };
 
-class JointPdGravityController final : public runtime::ControlLaw {
+template <class S>
+class JointPdGravityControllerT final : public runtime::ControlLaw {
  public:
-  JointPdGravityController(const models::Arm2Model& model, const JointPdGravityGains& gains,
-                           const trajectory::BlendedSinusoid& reference);
+  using Scalar = S;
+  using Vec2 = models::Vec2T<S>;
+
+  JointPdGravityControllerT(const models::Arm2Model& model, const JointPdGravityGains& gains,
+                            const trajectory::BlendedSinusoid& reference);
 
   /// The law alone: tau for a measured state and a reference.
-  [[nodiscard]] Eigen::Vector2d effort(const Eigen::Vector2d& q, const Eigen::Vector2d& qd,
-                                       const Eigen::Vector2d& q_ref, const Eigen::Vector2d& qd_ref);
+  [[nodiscard]] Vec2 effort(const Vec2& q, const Vec2& qd, const Vec2& q_ref, const Vec2& qd_ref);
 
   // runtime::ControlLaw
   [[nodiscard]] std::size_t axis_count() const override { return 2; }
@@ -51,12 +61,19 @@ class JointPdGravityController final : public runtime::ControlLaw {
   [[nodiscard]] const JointPdGravityGains& gains() const { return gains_; }
 
  private:
-  models::Arm2Model model_;
-  models::Arm2Data data_;
+  models::Arm2ModelT<S> model_;
+  models::Arm2DataT<S> data_;
   JointPdGravityGains gains_;
+  std::array<S, 2> kp_{};  ///< gains_ in S
+  std::array<S, 2> kd_{};
   trajectory::BlendedSinusoid reference_;
   std::array<double, 4> last_telemetry_{};
   bool started_ = false;
 };
+
+extern template class JointPdGravityControllerT<double>;
+extern template class JointPdGravityControllerT<float>;
+
+using JointPdGravityController = JointPdGravityControllerT<double>;
 
 }  // namespace control

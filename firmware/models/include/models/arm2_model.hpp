@@ -19,11 +19,23 @@
 //         [ m2 g lc2 cos(q1 + q2)                                 ]
 // Forward kinematics (eq. (2), Appendix h(theta)): x = l1 cos q1 + l2 cos(q1 + q2),
 // y = l1 sin q1 + l2 sin(q1 + q2).
+// Scalar type (issue 8): the model is templated on its scalar S (double, or float for an MCU with
+// a single-precision FPU); Arm2Model, Arm2Data and the functions on them are the double
+// instantiation, as before. The parameters stay double (configuration); a float model is the
+// double one rounded once (cast_model), so that both evaluate the same nominal arm. Both
+// instantiations are compiled in arm2_model.cpp (no definitions in this header).
 #pragma once
+
+#include <type_traits>
 
 #include <Eigen/Core>
 
 namespace models {
+
+template <class S>
+using Vec2T = Eigen::Matrix<S, 2, 1>;
+template <class S>
+using Mat2T = Eigen::Matrix<S, 2, 2>;
 
 /// Nominal parameters (seed 000 Section 5: m^1 = 7.8 kg, m^2 = 0.37 kg; lengths of the true arm).
 struct Arm2Params {
@@ -35,37 +47,52 @@ struct Arm2Params {
 };
 
 /// Constant model: the parameters and the terms derived from them.
-struct Arm2Model {
-  double m1 = 0.0;
-  double m2 = 0.0;
-  double l1 = 0.0;
-  double l2 = 0.0;
-  double lc1 = 0.0;  ///< l1 / 2
-  double lc2 = 0.0;  ///< l2 / 2
-  double i1 = 0.0;   ///< m1 l1^2 / 12
-  double i2 = 0.0;   ///< m2 l2^2 / 12
-  double g = 0.0;
+template <class S>
+struct Arm2ModelT {
+  S m1 = S(0);
+  S m2 = S(0);
+  S l1 = S(0);
+  S l2 = S(0);
+  S lc1 = S(0);  ///< l1 / 2
+  S lc2 = S(0);  ///< l2 / 2
+  S i1 = S(0);   ///< m1 l1^2 / 12
+  S i2 = S(0);   ///< m2 l2^2 / 12
+  S g = S(0);
 };
+using Arm2Model = Arm2ModelT<double>;
 
 [[nodiscard]] Arm2Model make_arm2_model(const Arm2Params& p);
+/// The double model with every term rounded to S (the identity for S = double).
+template <class S>
+[[nodiscard]] Arm2ModelT<S> cast_model(const Arm2Model& m);
 
 /// Scratch of the model functions (preallocated by the owner, written by them).
-struct Arm2Data {
-  Eigen::Matrix2d mass = Eigen::Matrix2d::Zero();
-  Eigen::Vector2d gravity = Eigen::Vector2d::Zero();
-  Eigen::Vector2d coriolis = Eigen::Vector2d::Zero();  ///< C(q, qd) qd
+template <class S>
+struct Arm2DataT {
+  Mat2T<S> mass = Mat2T<S>::Zero();
+  Vec2T<S> gravity = Vec2T<S>::Zero();
+  Vec2T<S> coriolis = Vec2T<S>::Zero();  ///< C(q, qd) qd
 };
+using Arm2Data = Arm2DataT<double>;
+
+// S is deduced from the model alone (the vector arguments convert, as with the non-template
+// functions these were).
+template <class S>
+using Vec2Arg = std::type_identity_t<Vec2T<S>>;
 
 /// G(q) into data.gravity [N*m].
-const Eigen::Vector2d& compute_gravity(const Arm2Model& m, Arm2Data& data,
-                                       const Eigen::Vector2d& q);
+template <class S>
+const Vec2T<S>& compute_gravity(const Arm2ModelT<S>& m, Arm2DataT<S>& data, const Vec2Arg<S>& q);
 /// M(q) into data.mass [kg*m^2] (symmetric).
-const Eigen::Matrix2d& compute_mass_matrix(const Arm2Model& m, Arm2Data& data,
-                                           const Eigen::Vector2d& q);
+template <class S>
+const Mat2T<S>& compute_mass_matrix(const Arm2ModelT<S>& m, Arm2DataT<S>& data,
+                                    const Vec2Arg<S>& q);
 /// C(q, qd) qd into data.coriolis [N*m].
-const Eigen::Vector2d& compute_coriolis(const Arm2Model& m, Arm2Data& data,
-                                        const Eigen::Vector2d& q, const Eigen::Vector2d& qd);
+template <class S>
+const Vec2T<S>& compute_coriolis(const Arm2ModelT<S>& m, Arm2DataT<S>& data, const Vec2Arg<S>& q,
+                                 const Vec2Arg<S>& qd);
 /// End-effector position (x, y) [m].
-[[nodiscard]] Eigen::Vector2d forward_kinematics(const Arm2Model& m, const Eigen::Vector2d& q);
+template <class S>
+[[nodiscard]] Vec2T<S> forward_kinematics(const Arm2ModelT<S>& m, const Vec2Arg<S>& q);
 
 }  // namespace models
