@@ -1,37 +1,23 @@
-// The arm2 plant run: boot, lockstep and real-time cycles (see arm2_plant.hpp).
+// The arm2 plant: the arm's part of the plant process cycle (see arm2_plant.hpp).
 #include "arm2_plant.hpp"
-
-#include <time.h>
 
 #include <algorithm>
 #include <array>
 #include <cinttypes>
 #include <cmath>
-#include <cstdarg>
-#include <cstring>
-#include <limits>
 #include <random>
 #include <span>
+#include <string>
 
 #include "drive_model.hpp"
 #include "force_sensor_frame.hpp"
-#include "hal_linux/posix_clock.hpp"
 #include "plant/drive_node.hpp"
-#include "protocol/canopen.hpp"
 
 namespace arm2_plant {
 
 namespace {
 
-namespace co = protocol::canopen;
-
 constexpr std::size_t kAxes = 2;
-constexpr std::int64_t kNoTime = std::numeric_limits<std::int64_t>::max();
-constexpr std::int64_t kPollSliceNs = 5'000'000;        // blocking waits in slices (stop requests)
-constexpr std::int64_t kIdleSleepNs = 20'000;           // virtual-clock waits for the firmware
-constexpr std::int64_t kProgressPeriodNs = 50'000'000;  // about 20 progress lines a second
-constexpr double kMaxIntervalS = 10.0;                  // longest real-time interval integrated
-constexpr int kLoggedWaitProblems = 20;                 // then only counted (summary at the end)
 
 const char* const kHeader =
     "cycle,t_s,q1,q2,qd1,qd2,tau1_applied,tau2_applied,tau1_actual,tau2_actual,x_ee,y_ee,state1,"
@@ -46,192 +32,57 @@ Eigen::Matrix2d tip_jacobian(const plant::Arm2Params& a, const Eigen::Vector2d& 
   return J;
 }
 
-void sleep_ns(std::int64_t ns) {
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(ns / 1'000'000'000);
-  ts.tv_nsec = static_cast<long>(ns % 1'000'000'000);
-  nanosleep(&ts, nullptr);
-}
-
-plant::DriveNodeConfig drive_config(const Config& c) {
-  plant::DriveNodeConfig d;
-  d.heartbeat_period_ns = c.heartbeat_period_ns;
-  d.fd_feedback = c.fd_feedback;
-  for (std::size_t i = 0; i < kAxes; ++i) {
-    plant::DriveAxisConfig a;
-    a.node = static_cast<std::uint8_t>(i + 1);
-    a.effort_limit = c.effort_limit;
-    a.watchdog_cycles = c.watchdog_cycles;
-    a.state_machine.quick_stop_cycles = c.quick_stop_cycles;
-    d.axes.push_back(a);
-  }
-  return d;
-}
-
-class Plant {
+/// The arm's part of the plant process: two torque drives, the mechanics, the encoders and, with
+/// the contact on, the surface and the force-sensor node.
+class Arm2 final : public plant_process::Robot {
  public:
-  Plant(const Config& c, hal_linux::BusSelection& bus, hal::LogSink& log, std::FILE* gt,
-        const std::atomic<bool>& stop, Stats& stats)
+  explicit Arm2(const Config& c)
       : cfg_(c),
-        bus_(*bus.bus),
-        sim_(bus.sim),
-        virtual_clock_(bus.sim != nullptr && bus.sim->virtual_time()),
-        timing_virtual_(virtual_clock_ && bus.sim->timing_model()),
-        log_(log),
-        gt_(gt),
-        stop_(stop),
-        stats_(stats),
-        node_(bus_, drive_config(c), log),
         encoder_(c.encoder_bits),
         rng_(c.seed),
         sensor_rng_(c.seed ^ 0x9E3779B97F4A7C15ULL),
-        contact_on_(c.contact.shape != 0),
-        period_ns_(std::llround(c.period_s * 1e9)),
-        deadline_ns_(std::llround(c.command_deadline_s * 1e9)),
-        guard_ns_(std::llround(c.lockstep_guard_s * 1e9)),
-        boot_guard_ns_(std::llround(c.boot_guard_s * 1e9)) {
+        contact_on_(c.contact.shape != 0) {
     for (auto& t : torque_) t = TorqueResponse(c.torque_time_constant_s);
     state_.q = c.q0;
     state_.qd.setZero();
+    header_ = std::string(kHeader) + (contact_on_ ? kContactColumns : "");
   }
 
-  int run() {
-    if (gt_ != nullptr) std::fprintf(gt_, "%s%s\n", kHeader, contact_on_ ? kContactColumns : "");
-    node_.power_on(cfg_.lockstep ? bus_now(0) : hal_linux::monotonic_ns());
-    {
-      hal::LogLine<200> l;
-      l.str(cfg_.lockstep ? "lockstep" : "real time").str(" on ").str(bus_.name());
-      if (cfg_.lockstep) {
-        l.str(virtual_clock_ ? (timing_virtual_ ? " (virtual clock, timing model)"
-                                                : " (virtual clock, no timing model)")
-                             : " (wall clock: frame time stamps are not reproducible)");
-      }
-      l.str(", drives 1 and 2 powered on, waiting for NMT start");
-      l.emit(log_, hal::LogLevel::kInfo);
-    }
-    progress(0.0, true);  // the first line also says: on the bus, boot-up messages sent
-    if (cfg_.lockstep) {
-      run_lockstep();
-    } else {
-      run_realtime();
-    }
-    finish();
-    return stats_.status == "ok" ? 0 : 1;
-  }
-
- private:
-  // ---- common pieces ------------------------------------------------------------------------
-
-  /// The plant's time base in lockstep: the bus's virtual time, or the notional t_k elsewhere.
-  std::int64_t bus_now(std::int64_t notional) const {
-    return virtual_clock_ ? sim_->bus_time_ns() : notional;
-  }
-
-  void fault(const char* fmt, ...) __attribute__((format(printf, 2, 3))) {
-    char text[256];
-    va_list ap;
-    va_start(ap, fmt);
-    std::vsnprintf(text, sizeof text, fmt, ap);
-    va_end(ap);
-    hal::LogLine<300> l;
-    l.str("fault: ").str(text);
-    l.emit(log_, hal::LogLevel::kError);
-    if (stats_.status == "ok") stats_.status = std::string("fault: ") + text;
-  }
-
-  void info(const char* fmt, ...) __attribute__((format(printf, 2, 3))) {
-    char text[256];
-    va_list ap;
-    va_start(ap, fmt);
-    std::vsnprintf(text, sizeof text, fmt, ap);
-    va_end(ap);
-    log_.write(hal::LogLevel::kInfo, text, std::strlen(text));
-  }
-
-  void warn_limited(int& counter, const char* fmt, ...) __attribute__((format(printf, 3, 4))) {
-    if (++counter > kLoggedWaitProblems) return;
-    char text[256];
-    va_list ap;
-    va_start(ap, fmt);
-    std::vsnprintf(text, sizeof text, fmt, ap);
-    va_end(ap);
-    log_.write(hal::LogLevel::kWarning, text, std::strlen(text));
-    if (counter == kLoggedWaitProblems) {
-      const char* more = "(further ones of this kind are only counted)";
-      log_.write(hal::LogLevel::kWarning, more, std::strlen(more));
+  void configure_drives(plant::DriveNodeConfig& d) const override {
+    for (std::size_t i = 0; i < kAxes; ++i) {
+      plant::DriveAxisConfig a;
+      a.node = static_cast<std::uint8_t>(i + 1);
+      a.effort_limit = cfg_.effort_limit;
+      a.watchdog_cycles = cfg_.watchdog_cycles;
+      a.state_machine.quick_stop_cycles = cfg_.quick_stop_cycles;
+      d.axes.push_back(a);
     }
   }
+  [[nodiscard]] const char* devices() const override { return "drives 1 and 2"; }
+  [[nodiscard]] const char* header() const override { return header_.c_str(); }
 
-  void progress(double t_s, bool force) {
-    if (!cfg_.progress) return;
-    const std::int64_t now = hal_linux::monotonic_ns();
-    if (!force && now - last_progress_ns_ < kProgressPeriodNs) return;
-    last_progress_ns_ = now;
-    std::printf("progress %.3f %.3f\n", t_s, cfg_.duration_s);
-    std::fflush(stdout);
-  }
-
-  void note_foreign_sync() {
-    ++foreign_syncs_;
-    if (foreign_syncs_ == 1) {
-      const char* text = cfg_.lockstep
-                             ? "lockstep: ignoring a SYNC received from the bus (this plant is the "
-                               "SYNC producer; another producer, or own=1 on the bus URI?)"
-                             : "ignoring a SYNC received before NMT start";
-      log_.write(hal::LogLevel::kWarning, text, std::strlen(text));
-    }
-  }
-
-  /// Receive everything deliverable now. SYNCs are not the plant's in lockstep: ignored.
-  std::uint32_t drain(std::int64_t now) {
-    std::uint32_t frames = 0;
-    for (;;) {
-      const plant::DrivePollResult r = node_.poll(0, now);
-      frames += r.frames;
-      if (r.sync) note_foreign_sync();
-      if (r.frames == 0) return frames;
-    }
-  }
-
-  /// Integrate the mechanics over `interval` seconds with the setpoints latched last, in equal
-  /// steps of at most plant.dt.
-  void integrate(double interval) {
-    if (!(interval > 0.0)) return;
-    if (interval > kMaxIntervalS) {
-      info("interval of %.3f s since the previous SYNC: integrating only the last %.0f s", interval,
-           kMaxIntervalS);
-      interval = kMaxIntervalS;
-    }
-    const auto n = std::max<long long>(1, std::llround(std::ceil(interval / cfg_.dt - 1e-9)));
-    const double h = interval / static_cast<double>(n);
-    for (long long s = 0; s < n; ++s) {
-      Eigen::Vector2d tau(torque_[0].step(setpoint_[0], h), torque_[1].step(setpoint_[1], h));
+  void integrate(plant_process::Loop& loop, long long steps, double h) override {
+    const auto& sp = loop.signals().setpoint;
+    for (long long s = 0; s < steps; ++s) {
+      Eigen::Vector2d tau(torque_[0].step(sp[0], h), torque_[1].step(sp[1], h));
       if (contact_on_) tau += contact_torque();  // held over the step, like the drive torque
       (void)plant::step(cfg_.arm, state_, tau, h);
     }
   }
 
-  /// Steps 2 and 3 of a cycle: latch, sample the sensors, write the ground-truth row.
-  /// `sample_dt` is the time since the previous sample (velocity estimate; 0 for the first).
-  void latch_and_sample(std::uint64_t cycle, double t_s, double sample_dt) {
-    const plant::LatchReport rep = node_.latch();
-    if (rep.missed_mask != 0U) ++missed_cycles_;
+  [[nodiscard]] double actual_effort(std::size_t axis) const override {
+    return torque_[axis].actual();
+  }
+
+  void read_positions(std::span<double> readings) override {
     for (std::size_t i = 0; i < kAxes; ++i) {
-      if ((rep.watchdog_mask & (1U << i)) != 0U) {
-        fault("watchdog: drive %zu had no valid command for %u cycles (cycle %" PRIu64
-              "): torque off, EMCY 0x8130 sent",
-              i + 1, cfg_.watchdog_cycles, cycle);
-      }
-      setpoint_[i] = node_.applied_effort(i);
-      actual_[i] = torque_[i].actual();
       double reading = state_.q[static_cast<Eigen::Index>(i)];
       if (cfg_.position_noise_rad > 0.0) reading += cfg_.position_noise_rad * normal_(rng_);
-      reading = encoder_.read(reading);
-      velocity_[i] = have_sample_ && sample_dt > 0.0 ? (reading - position_[i]) / sample_dt : 0.0;
-      position_[i] = reading;
+      readings[i] = encoder_.read(reading);
     }
-    have_sample_ = true;
-    ++stats_.cycles;
+  }
+
+  void sampled(plant_process::Loop& loop, std::uint64_t cycle, double t_s, std::FILE* gt) override {
     if (contact_on_) {
       contact_ = contact_at_state();
       sensor_.fx = contact_.f[0];
@@ -242,23 +93,46 @@ class Plant {
       }
       sensor_.contact = contact_.depth > 0.0;
     }
-    if (gt_ != nullptr) {
+    if (gt != nullptr) {
+      const plant_process::DriveSignals& sig = loop.signals();
+      const plant::DriveNode& node = loop.node();
       const Eigen::Vector2d ee = plant::end_effector_position(cfg_.arm, state_.q);
-      std::fprintf(gt_,
-                   "%" PRIu64
-                   ",%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%d,%d",
-                   cycle, t_s, state_.q[0], state_.q[1], state_.qd[0], state_.qd[1], setpoint_[0],
-                   setpoint_[1], actual_[0], actual_[1], ee[0], ee[1],
-                   static_cast<int>(node_.state_machine(0).state()),
-                   static_cast<int>(node_.state_machine(1).state()));
+      std::fprintf(
+          gt, "%" PRIu64 ",%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%d,%d",
+          cycle, t_s, state_.q[0], state_.q[1], state_.qd[0], state_.qd[1], sig.setpoint[0],
+          sig.setpoint[1], sig.actual[0], sig.actual[1], ee[0], ee[1],
+          static_cast<int>(node.state_machine(0).state()),
+          static_cast<int>(node.state_machine(1).state()));
       if (contact_on_) {
-        std::fprintf(gt_, ",%.12g,%.12g,%.12g,%.12g,%.12g,%.12g", contact_.f[0], contact_.f[1],
+        std::fprintf(gt, ",%.12g,%.12g,%.12g,%.12g,%.12g,%.12g", contact_.f[0], contact_.f[1],
                      contact_.normal, contact_.depth, sensor_.fx, sensor_.fy);
       }
-      std::fputc('\n', gt_);
+      std::fputc('\n', gt);
     }
   }
 
+  /// The force-sensor frame (contact on only), before the drives' feedback.
+  void publish(hal::CanBus& bus) override {
+    if (!contact_on_) return;
+    hal::CanFrame f;
+    force_sensor::encode(sensor_, f);
+    sensor_.counter = static_cast<std::uint8_t>((sensor_.counter + 1U) & 0x0FU);
+    if (bus.send(f) != hal::CanStatus::kOk) ++sensor_send_failures_;
+  }
+
+  void finish(const plant_process::Loop&) override {
+    energy_final_j_ = plant::total_energy(cfg_.arm, state_);
+  }
+  [[nodiscard]] double energy_final_j() const { return energy_final_j_; }
+
+  void drive_tail(std::size_t axis, const plant_process::DriveSignals&, char* buf,
+                  std::size_t size) const override {
+    std::snprintf(buf, size, ", q = %.6f rad, qd = %.6f rad/s",
+                  state_.q[static_cast<Eigen::Index>(axis)],
+                  state_.qd[static_cast<Eigen::Index>(axis)]);
+  }
+
+ private:
   /// Contact force at the current state (contact_surface.hpp).
   ContactForce contact_at_state() const {
     const Eigen::Vector2d p = plant::end_effector_position(cfg_.arm, state_.q);
@@ -270,303 +144,7 @@ class Plant {
     return tip_jacobian(cfg_.arm, state_.q).transpose() * contact_at_state().f;
   }
 
-  /// The force-sensor frame (contact on only), then the drives' feedback.
-  void publish() {
-    if (contact_on_) {
-      hal::CanFrame f;
-      force_sensor::encode(sensor_, f);
-      sensor_.counter = static_cast<std::uint8_t>((sensor_.counter + 1U) & 0x0FU);
-      if (bus_.send(f) != hal::CanStatus::kOk) ++sensor_send_failures_;
-    }
-    node_.publish_feedback(position_, velocity_, actual_);
-  }
-
-  void send_sync() {
-    hal::CanFrame f;
-    (void)co::encode_sync(co::Sync{sync_counter_.next()}, f);
-    if (bus_.send(f) != hal::CanStatus::kOk) ++sync_send_failures_;
-  }
-
-  bool all_stopped() const { return node_.stopped_axes() == kAxes; }
-
-  void finish() {
-    for (std::size_t i = 0; i < kAxes; ++i) {
-      const plant::AxisCounters& c = node_.counters(i);
-      stats_.watchdog_faults += c.watchdog_faults;
-      stats_.emcy_sent += c.emcy_sent;
-      stats_.commands_rejected += c.commands_rejected;
-    }
-    stats_.missed_command_cycles = missed_cycles_;
-    stats_.energy_final_j = plant::total_energy(cfg_.arm, state_);
-    if (gt_ != nullptr) std::fflush(gt_);
-    progress(last_t_s_, true);
-    const auto& rj = node_.rejects();
-    info("%" PRIu64 " cycles, %" PRIu64
-         " with a missed command (%d late, %d past the guard), "
-         "%" PRIu64 " watchdog faults, %" PRIu64 " EMCY sent, %" PRIu64
-         " commands rejected (crc %u, repeated %u, sequence %u, length %u, kind %u, id %u, "
-         "malformed %u), %" PRIu64 " foreign SYNCs, %" PRIu64 " SYNC send failures",
-         stats_.cycles, stats_.missed_command_cycles, late_cycles_, guard_cycles_,
-         stats_.watchdog_faults, stats_.emcy_sent, stats_.commands_rejected, rj.bad_crc,
-         rj.repeated, rj.wrong_sequence, rj.bad_length, rj.wrong_kind, rj.wrong_id, rj.malformed,
-         foreign_syncs_, sync_send_failures_);
-    for (std::size_t i = 0; i < kAxes; ++i) {
-      info("drive %zu: %s, NMT %s, q = %.6f rad, qd = %.6f rad/s", i + 1,
-           protocol::to_string(node_.state_machine(i).state()),
-           protocol::to_string(node_.nmt(i).state()), state_.q[static_cast<Eigen::Index>(i)],
-           state_.qd[static_cast<Eigen::Index>(i)]);
-    }
-    info("status %s", stats_.status.c_str());
-  }
-
-  // ---- lockstep -----------------------------------------------------------------------------
-
-  /// Until NMT start: answer NMT, step virtual time for frames on their way.
-  bool boot_lockstep() {
-    const std::int64_t guard_end = hal_linux::monotonic_ns() + boot_guard_ns_;
-    for (;;) {
-      if (stop_.load()) {
-        fault("stopped by signal before NMT start");
-        return false;
-      }
-      (void)drain(bus_now(0));
-      if (node_.operational_axes() > 0) return true;
-      if (timing_virtual_) {
-        const std::int64_t nd = sim_->next_delivery_ns();
-        if (nd != kNoTime) {
-          (void)sim_->set_virtual_time_ns(nd);
-          continue;
-        }
-      }
-      const std::int64_t wall = hal_linux::monotonic_ns();
-      if (wall >= guard_end) {
-        fault("no NMT start from the firmware within %.3g s (plant.boot_guard_s)",
-              cfg_.boot_guard_s);
-        return false;
-      }
-      if (timing_virtual_) {
-        sleep_ns(kIdleSleepNs);
-      } else {
-        const plant::DrivePollResult r =
-            node_.poll(std::min(guard_end - wall, kPollSliceNs), bus_now(0));
-        if (r.sync) note_foreign_sync();
-      }
-    }
-  }
-
-  struct WaitResult {
-    bool complete = false;
-    bool late = false;   ///< timing model: the commands were (or will be) on the bus only after
-                         ///< the virtual deadline
-    bool guard = false;  ///< the wall-clock guard expired
-    std::uint32_t frames = 0;
-  };
-
-  /// Step 3 of a lockstep cycle (see arm2_plant.hpp). With the timing model the virtual time is
-  /// stepped only to delivery instants, never past t_k+1, and the wait goes on in wall time
-  /// while nothing is on the bus. It ends when the commands are complete or when the next
-  /// delivery lies beyond t_k+1: then nothing the firmware still sends can arrive before
-  /// SYNC k+1 either (it queues behind that frame), so ending the wait does not depend on how
-  /// fast the firmware's process runs. The deadline only classifies: commands that arrive after
-  /// it are late (counted and logged) but, arriving before SYNC k+1, are latched at SYNC k+1 as
-  /// a CST drive does.
-  WaitResult wait_commands(std::int64_t t_k) {
-    WaitResult w;
-    const std::int64_t wall_end = hal_linux::monotonic_ns() + guard_ns_;
-    const std::int64_t deadline = t_k + deadline_ns_;
-    const std::int64_t next_sync = t_k + period_ns_;
-    for (;;) {
-      w.frames += drain(bus_now(t_k));
-      if (node_.commands_complete()) {
-        w.complete = true;
-        w.late = timing_virtual_ && sim_->bus_time_ns() > deadline;
-        return w;
-      }
-      if (stop_.load()) return w;
-      if (timing_virtual_) {
-        const std::int64_t nd = sim_->next_delivery_ns();
-        if (nd != kNoTime) {
-          if (nd <= next_sync) {
-            (void)sim_->set_virtual_time_ns(nd);
-            continue;
-          }
-          w.late = true;
-          return w;
-        }
-      }
-      const std::int64_t wall = hal_linux::monotonic_ns();
-      if (wall >= wall_end) {
-        w.guard = true;
-        return w;
-      }
-      if (timing_virtual_) {
-        sleep_ns(kIdleSleepNs);  // the firmware computes: no virtual time passes, nothing queued
-      } else {
-        const plant::DrivePollResult r =
-            node_.poll(std::min(wall_end - wall, kPollSliceNs), bus_now(t_k));
-        w.frames += r.frames;
-        if (r.sync) note_foreign_sync();
-      }
-    }
-  }
-
-  void run_lockstep() {
-    if (!boot_lockstep()) return;
-    const std::int64_t start = bus_now(0);
-    const std::int64_t t0 = (start + period_ns_ - 1) / period_ns_ * period_ns_;
-    const double run_s = cfg_.duration_s + 2.0;
-    const auto cycles_max = static_cast<std::uint64_t>(std::ceil(run_s / cfg_.period_s - 1e-9));
-    info("NMT start: cycling from t = %.6f s (bus time), at most %" PRIu64 " cycles", t0 * 1e-9,
-         cycles_max);
-    std::uint32_t silent = 0;
-    for (std::uint64_t k = 0;; ++k) {
-      if (stop_.load()) {
-        fault("stopped by signal");
-        return;
-      }
-      if (k >= cycles_max) {
-        info("duration ran out (%.3f s + 2 s) after %" PRIu64 " cycles", cfg_.duration_s, k);
-        return;
-      }
-      const std::int64_t t_k = t0 + static_cast<std::int64_t>(k) * period_ns_;
-      const double t_s = static_cast<double>(k) * cfg_.period_s;
-      last_t_s_ = t_s;
-      if (virtual_clock_) (void)sim_->set_virtual_time_ns(t_k);
-      // What arrived before t_k is latched at t_k. The end of the run by NMT stop is decided
-      // only after a wait (below), never here: a stop that arrives just after the commands
-      // then ends the run after the same number of rows whichever side of this drain it falls.
-      (void)drain(t_k);
-      // The firmware is gone when no frame at all came for watchdog_cycles waits: this latch is
-      // the one in which the enabled drives' watchdogs fire (torque off, EMCY); then the end.
-      const bool gone = silent >= cfg_.watchdog_cycles;
-      if (gone) {
-        fault(
-            "no frame from the firmware for %u cycles (plant.lockstep_guard_s = %.3g s each): "
-            "the drives' watchdogs fire",
-            silent, cfg_.lockstep_guard_s);
-      }
-      latch_and_sample(k, t_s, cfg_.period_s);
-      if (gone) return;
-      send_sync();
-      publish();
-      progress(t_s, false);
-      const WaitResult w = wait_commands(t_k);
-      if (w.late) {
-        ++late_cycles_;
-        warn_limited(late_warnings_,
-                     "cycle %" PRIu64
-                     ": command(s) on the bus only after the virtual deadline "
-                     "(%.0f us after SYNC)",
-                     k, cfg_.command_deadline_s * 1e6);
-      } else if (w.guard) {
-        ++guard_cycles_;
-        warn_limited(guard_warnings_,
-                     "cycle %" PRIu64
-                     ": no command from every operational drive within %.3g s "
-                     "(plant.lockstep_guard_s): a missed command",
-                     k, cfg_.lockstep_guard_s);
-      }
-      silent = w.guard && w.frames == 0 ? silent + 1 : 0;
-      // Heartbeats go out once the firmware is done with the cycle: queued earlier they would
-      // contend with its commands, and which frame won would depend on process scheduling.
-      node_.service_heartbeats(t_k);
-      if (all_stopped()) {
-        info("every drive stopped by NMT after %" PRIu64 " cycles", stats_.cycles);
-        return;
-      }
-      integrate(cfg_.period_s);
-    }
-  }
-
-  // ---- real time ----------------------------------------------------------------------------
-
-  void run_realtime() {
-    const std::int64_t boot_end = hal_linux::monotonic_ns() + boot_guard_ns_;
-    bool started = false;  // NMT start seen
-    bool cycling = false;  // first SYNC after NMT start handled
-    std::int64_t start_wall = 0;
-    std::int64_t t0 = 0;
-    std::int64_t t_prev = 0;
-    std::int64_t last_sync_wall = 0;
-    const std::int64_t sync_timeout_ns =
-        static_cast<std::int64_t>(cfg_.watchdog_cycles) * period_ns_;
-    const auto run_ns = static_cast<std::int64_t>(std::llround((cfg_.duration_s + 2.0) * 1e9));
-    for (;;) {
-      if (stop_.load()) {
-        fault("stopped by signal");
-        return;
-      }
-      std::int64_t now = hal_linux::monotonic_ns();
-      node_.service_heartbeats(now);
-      const plant::DrivePollResult r = node_.poll(kPollSliceNs, now);
-      now = hal_linux::monotonic_ns();
-      if (!started && node_.operational_axes() > 0) {
-        started = true;
-        start_wall = now;
-        info("NMT start: waiting for SYNC");
-      }
-      if (r.sync) {
-        if (!started) {
-          note_foreign_sync();
-        } else {
-          const std::int64_t t = r.sync_time_ns;
-          double interval = 0.0;
-          if (!cycling) {
-            cycling = true;
-            t0 = t;
-          } else {
-            interval = static_cast<double>(t - t_prev) * 1e-9;
-            integrate(interval);
-          }
-          t_prev = t;
-          last_sync_wall = now;
-          last_t_s_ = static_cast<double>(t - t0) * 1e-9;
-          latch_and_sample(r.cycle, last_t_s_, interval);
-          publish();
-          progress(last_t_s_, false);
-        }
-      }
-      if (started && all_stopped()) {
-        info("every drive stopped by NMT after %" PRIu64 " cycles", stats_.cycles);
-        return;
-      }
-      if (!started && now >= boot_end) {
-        fault("no NMT start from the firmware within %.3g s (plant.boot_guard_s)",
-              cfg_.boot_guard_s);
-        return;
-      }
-      if (started && !cycling && now - start_wall >= boot_guard_ns_) {
-        fault("no SYNC from the firmware within %.3g s of NMT start (plant.boot_guard_s)",
-              cfg_.boot_guard_s);
-        return;
-      }
-      if (cycling && node_.operational_axes() > 0 && now - last_sync_wall >= sync_timeout_ns) {
-        const std::uint32_t mask = node_.expire_watchdogs(cfg_.watchdog_cycles);
-        fault("no SYNC from the firmware for %u periods (%.1f ms): %s", cfg_.watchdog_cycles,
-              static_cast<double>(now - last_sync_wall) * 1e-6,
-              mask != 0U ? "enabled drives faulted by the watchdog, EMCY 0x8130 sent"
-                         : "no drive was enabled");
-        return;
-      }
-      if (cycling && t_prev - t0 >= run_ns) {
-        info("duration ran out (%.3f s + 2 s) after %" PRIu64 " cycles", cfg_.duration_s,
-             stats_.cycles);
-        return;
-      }
-    }
-  }
-
   const Config& cfg_;
-  hal::CanBus& bus_;
-  hal_linux::SimCanBus* sim_;
-  bool virtual_clock_;
-  bool timing_virtual_;
-  hal::LogSink& log_;
-  std::FILE* gt_;
-  const std::atomic<bool>& stop_;
-  Stats& stats_;
-
-  plant::DriveNode node_;
   std::array<TorqueResponse, kAxes> torque_{};
   Encoder encoder_;
   std::mt19937_64 rng_;
@@ -578,27 +156,8 @@ class Plant {
   force_sensor::Reading sensor_{};
   std::uint64_t sensor_send_failures_ = 0;
   plant::Arm2State state_{};
-
-  std::array<double, kAxes> setpoint_{};  ///< torque setpoints latched for the current interval
-  std::array<double, kAxes> actual_{};    ///< actual torques at the last sample
-  std::array<double, kAxes> position_{};  ///< encoder readings at the last sample
-  std::array<double, kAxes> velocity_{};
-  bool have_sample_ = false;
-
-  co::SyncCounter sync_counter_;
-  std::int64_t period_ns_;
-  std::int64_t deadline_ns_;
-  std::int64_t guard_ns_;
-  std::int64_t boot_guard_ns_;
-  std::int64_t last_progress_ns_ = 0;
-  double last_t_s_ = 0.0;
-  std::uint64_t missed_cycles_ = 0;
-  std::uint64_t foreign_syncs_ = 0;
-  std::uint64_t sync_send_failures_ = 0;
-  int late_cycles_ = 0;
-  int guard_cycles_ = 0;
-  int late_warnings_ = 0;
-  int guard_warnings_ = 0;
+  std::string header_;
+  double energy_final_j_ = 0.0;
 };
 
 }  // namespace
@@ -608,8 +167,10 @@ const char* ground_truth_contact_columns() { return kContactColumns; }
 
 int run(const Config& config, hal_linux::BusSelection& bus, hal::LogSink& log,
         std::FILE* ground_truth, const std::atomic<bool>& stop, Stats& stats) {
-  Plant p(config, bus, log, ground_truth, stop, stats);
-  return p.run();
+  Arm2 arm(config);
+  const int rc = plant_process::run(config, arm, bus, log, ground_truth, stop, stats);
+  stats.energy_final_j = arm.energy_final_j();
+  return rc;
 }
 
 }  // namespace arm2_plant
