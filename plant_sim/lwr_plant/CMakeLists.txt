@@ -10,5 +10,5 @@ target_link_libraries(plant_lwr_mechanics PUBLIC ${orocos_kdl_LIBRARIES} Eigen3:
                       PRIVATE mc_warnings)
 add_executable(lwr-plant lwr_plant_main.cpp lwr_plant.cpp)
 target_include_directories(lwr-plant PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../arm2_plant)
-target_link_libraries(lwr-plant PRIVATE plant_lwr_mechanics plant_drives fw_lwr_ft_frame hal_linux
+target_link_libraries(lwr-plant PRIVATE plant_process plant_lwr_mechanics plant_drives fw_lwr_ft_frame hal_linux
                       mc_warnings)

@@ -4,9 +4,9 @@
 // sends the hand's wrench once per cycle (firmware/apps/lwr/include/lwr/ft_frame.hpp), on one
 // bus, in lockstep (the plant is the time master and SYNC producer) or in real time.
 //
-// The cycle is the arm2 plant's (plant_sim/arm2_plant/arm2_plant.hpp describes it in full:
-// latch at SYNC, sample, SYNC, feedback, wait for the commands with the same lockstep rules,
-// integrate the period), with 7 axes, the drive's first-order torque response and encoder of
+// The cycle is every plant process's (plant_sim/process, plant_process/cycle_loop.hpp describes
+// it in full: latch at SYNC, sample, SYNC, feedback, wait for the commands with the same lockstep
+// rules, integrate the period), with 7 axes, the drive's first-order torque response and encoder of
 // plant_sim/arm2_plant/drive_model.hpp, and these additions:
 //   - sample: the F/T sensor reads the hand's wrench at t_k plus seeded Gaussian noise
 //     (ft.noise_force, ft.noise_torque; std per component), encodes it in the FtWrench frame
@@ -29,22 +29,16 @@
 #include "hal_linux/bus_factory.hpp"
 #include "human_model.hpp"
 #include "lwr_dynamics.hpp"
+#include "plant_process/cycle_loop.hpp"
 
 namespace lwr_plant {
 
-struct Config {
-  bool lockstep = true;
-  double duration_s = 5.0;
-  std::uint64_t seed = 0;
-  bool progress = false;
+/// The cycle's settings (plant_process::LoopConfig) and the LWR's.
+struct Config : plant_process::LoopConfig {
+  Config() { fd_feedback = true; }
 
   ArmParams arm = ArmParams::lwr4();
   Vec7 q0 = Vec7::Zero();
-  double dt = 1e-4;
-  double period_s = 1e-3;
-  double command_deadline_s = 8e-4;
-  double lockstep_guard_s = 2.0;
-  double boot_guard_s = 10.0;
 
   HumanParams human{};
   SphereParams sphere{};
@@ -59,19 +53,9 @@ struct Config {
   double torque_time_constant_s = 0.0;
   int encoder_bits = 20;
   double position_noise_rad = 0.0;
-  std::uint32_t watchdog_cycles = 10;
-  std::uint32_t quick_stop_cycles = 10;
-  bool fd_feedback = true;
-  std::int64_t heartbeat_period_ns = 100'000'000;
 };
 
-struct Stats {
-  std::string status = "ok";
-  std::uint64_t cycles = 0;
-  std::uint64_t watchdog_faults = 0;
-  std::uint64_t emcy_sent = 0;
-  std::uint64_t commands_rejected = 0;
-  std::uint64_t missed_command_cycles = 0;
+struct Stats : plant_process::Stats {
   std::uint64_t ft_frames = 0;
   std::uint64_t ft_saturated = 0;
   std::uint64_t hand_saturated_cycles = 0;

@@ -7,9 +7,9 @@
 //             [--stats FILE] [--progress] [--set KEY=VALUE]... [--list-params]
 //             [--check-params] [--log-level LEVEL]
 //
-// Options, parameter checks, bus rules and exit status as arm2-plant (plant_sim/arm2_plant/
-// arm2_plant_main.cpp); the keys are plant.* (mechanics, task, sphere), drive.*, human.* (the
-// hand, human_model.hpp) and ft.* (the F/T sensor). --seed seeds the hand (wobble phases and
+// Options, parameter checks, bus rules and exit status as every plant process (plant_sim/process,
+// plant_process/command_line.hpp); the keys are plant.* (mechanics, task, sphere), drive.*, human.*
+// (the hand, human_model.hpp) and ft.* (the F/T sensor). --seed seeds the hand (wobble phases and
 // axis, force noise), the F/T sensor noise and the encoders' noise.
 //
 // Ground truth (--log), one row per control cycle at t_k:
@@ -28,28 +28,15 @@
 // Stats (--stats): the arm2-plant keys plus ft_frames, ft_saturated, hand_saturated_cycles,
 //   limit_cycles, energy_balance_error_J (largest |T + U + U_s - E0 - W_motor - W_hand + W_loss|
 //   over the rows: the integrator's energy error), hand_energy_abs_J, max_hand_force_N.
-#include <signal.h>
-
-#include <atomic>
-#include <cerrno>
-#include <cmath>
+#include <cinttypes>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <numbers>
 #include <string>
-#include <vector>
 
-#include "hal/platform.hpp"
-#include "hal_linux/bus_factory.hpp"
-#include "hal_linux/params.hpp"
-#include "hal_linux/stderr_log.hpp"
 #include "lwr_plant.hpp"
+#include "plant_process/command_line.hpp"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop.store(true); }
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
@@ -131,183 +118,17 @@ const hal::ParamSpec kParams[] = {
     {"human.push_s", "s", 1.0, 0.0, 3600.0, false, "push-off duration"},
 };
 
-void usage(FILE* out) {
-  std::fprintf(
-      out,
-      "usage: lwr-plant [--bus URI] [--mode lockstep|realtime] [--duration S] "
-      "[--seed N]\n"
-      "                  [--log FILE] [--stats FILE] [--progress] [--set KEY=VALUE]...\n"
-      "                  [--list-params] [--check-params] [--log-level LEVEL]\n"
-      "  --bus URI        %s\n"
-      "  --mode M         lockstep (default: the plant is the time master) or realtime\n"
-      "  --duration S     run length in seconds (default 5); the plant stops at S + 2 s\n"
-      "  --seed N         seed of the hand, the F/T noise and the position noise (default 0)\n"
-      "  --log FILE       ground-truth CSV, one row per control cycle\n"
-      "  --stats FILE     JSON statistics written at exit\n"
-      "  --progress       'progress <t_s> <duration_s>' lines on stdout\n"
-      "  --set KEY=VALUE  override a parameter (see --list-params)\n"
-      "  --check-params   validate the --set values and exit (status 0: all valid)\n",
-      hal_linux::bus_uri_help());
-}
-
-bool parse_u64(const char* text, std::uint64_t* out) {
-  if (text == nullptr || *text < '0' || *text > '9') return false;
-  errno = 0;
-  char* end = nullptr;
-  const unsigned long long v = std::strtoull(text, &end, 10);
-  if (errno != 0 || *end != '\0') return false;
-  *out = v;
-  return true;
-}
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\u%04x", static_cast<unsigned>(c));
-      out += b;
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
-
-bool write_stats(std::FILE* f, const lwr_plant::Stats& s) {
-  auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
-  std::fprintf(f,
-               "{\"status\": %s, \"cycles\": %llu, \"watchdog_faults\": %llu, \"emcy_sent\": %llu, "
-               "\"commands_rejected\": %llu, \"missed_command_cycles\": %llu, "
-               "\"energy_J_final\": %.12g, \"ft_frames\": %llu, \"ft_saturated\": %llu, "
-               "\"hand_saturated_cycles\": %llu, \"limit_cycles\": %llu, "
-               "\"energy_balance_error_J\": %.6g, \"hand_energy_abs_J\": %.9g, "
-               "\"max_hand_force_N\": %.9g}\n",
-               json_string(s.status).c_str(), u(s.cycles), u(s.watchdog_faults), u(s.emcy_sent),
-               u(s.commands_rejected), u(s.missed_command_cycles), s.energy_final_j, u(s.ft_frames),
-               u(s.ft_saturated), u(s.hand_saturated_cycles), u(s.limit_cycles),
-               s.energy_balance_error_j, s.hand_energy_abs_j, s.max_hand_force_n);
-  return std::fclose(f) == 0;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string bus_uri = "auto";
-  std::string mode = "lockstep";
-  std::string log_path;
-  std::string stats_path;
-  std::vector<std::string> sets;
-  double duration = 5.0;
-  std::uint64_t seed = 0;
-  bool progress = false;
-  bool list = false;
-  bool check = false;
-  hal::LogLevel level = hal::LogLevel::kInfo;
-
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      usage(stdout);
-      return 0;
-    }
-    if (a == "--progress") {
-      progress = true;
-      continue;
-    }
-    if (a == "--list-params") {
-      list = true;
-      continue;
-    }
-    if (a == "--check-params") {
-      check = true;
-      continue;
-    }
-    const bool takes_value = a == "--bus" || a == "--mode" || a == "--duration" || a == "--seed" ||
-                             a == "--log" || a == "--stats" || a == "--set" || a == "--log-level";
-    if (!takes_value) {
-      std::fprintf(stderr, "lwr-plant: unknown argument '%s' (see --help)\n", a.c_str());
-      return 2;
-    }
-    if (i + 1 >= argc) {
-      std::fprintf(stderr, "lwr-plant: %s needs a value\n", a.c_str());
-      return 2;
-    }
-    const char* v = argv[++i];
-    if (a == "--bus") {
-      bus_uri = v;
-    } else if (a == "--mode") {
-      mode = v;
-      if (mode != "lockstep" && mode != "realtime") {
-        std::fprintf(stderr, "lwr-plant: --mode takes lockstep or realtime, not '%s'\n", v);
-        return 2;
-      }
-    } else if (a == "--duration") {
-      if (!hal_linux::parse_number(v, &duration) || !(duration > 0.0) || duration > 1e6) {
-        std::fprintf(stderr, "lwr-plant: --duration takes seconds in (0, 1e6], not '%s'\n", v);
-        return 2;
-      }
-    } else if (a == "--seed") {
-      if (!parse_u64(v, &seed)) {
-        std::fprintf(stderr, "lwr-plant: --seed takes an unsigned 64-bit integer, not '%s'\n", v);
-        return 2;
-      }
-    } else if (a == "--log") {
-      log_path = v;
-    } else if (a == "--stats") {
-      stats_path = v;
-    } else if (a == "--set") {
-      sets.emplace_back(v);
-    } else if (a == "--log-level") {
-      if (!hal_linux::parse_log_level(v, &level)) {
-        std::fprintf(stderr, "lwr-plant: unknown log level '%s' (debug, info, warning, error)\n",
-                     v);
-        return 2;
-      }
-    }
-  }
-
-  if (list) {
-    std::fputs(hal_linux::format_param_table(kParams).c_str(), stdout);
-    return 0;
-  }
-  hal_linux::ParamValues pv;
-  std::string error;
-  if (!hal_linux::apply_param_overrides(kParams, sets, &pv, &error)) {
-    std::fprintf(stderr, "lwr-plant: %s\n", error.c_str());
-    return 2;
-  }
-  auto p = [&](const char* key) {
-    return pv.values[static_cast<std::size_t>(hal::find_param(kParams, key))];
-  };
-  if (p("plant.dt") > p("plant.period_s")) {
-    std::fprintf(stderr,
-                 "lwr-plant: parameter 'plant.dt' = %g is larger than plant.period_s = %g\n",
-                 p("plant.dt"), p("plant.period_s"));
-    return 2;
-  }
-  // Not given: 0.8 of the period (the default value is 0.8 of the default period).
-  const bool deadline_given =
-      pv.overridden[static_cast<std::size_t>(hal::find_param(kParams, "plant.command_deadline_s"))];
-  const double deadline =
-      deadline_given ? p("plant.command_deadline_s") : 0.8 * p("plant.period_s");
-  if (deadline > p("plant.period_s")) {
-    std::fprintf(stderr,
-                 "lwr-plant: parameter 'plant.command_deadline_s' = %g is larger than "
-                 "plant.period_s = %g\n",
-                 p("plant.command_deadline_s"), p("plant.period_s"));
-    return 2;
-  }
-  if (check) return 0;
+  plant_process::CommandLine cli(
+      {"lwr-plant", kParams, "seed of the hand, the F/T noise and the position noise (default 0)"});
+  if (const int rc = cli.parse(argc, argv); rc >= 0) return rc;
+  if (cli.check_only()) return 0;
+  auto p = [&](const char* key) { return cli.value(key); };
 
   lwr_plant::Config cfg;
-  cfg.lockstep = mode == "lockstep";
-  cfg.duration_s = duration;
-  cfg.seed = seed;
-  cfg.progress = progress;
+  cli.fill(cfg);
   const auto task = static_cast<int>(p("plant.task"));
   cfg.arm.tool = Eigen::Vector3d(p("plant.tool_x"), p("plant.tool_y"), p("plant.tool_z"));
   cfg.arm.tool_mass = p("plant.tool_mass");
@@ -319,11 +140,6 @@ int main(int argc, char** argv) {
   const char* const q0_keys[] = {"plant.q1_0", "plant.q2_0", "plant.q3_0", "plant.q4_0",
                                  "plant.q5_0", "plant.q6_0", "plant.q7_0"};
   for (int i = 0; i < lwr_plant::kJoints; ++i) cfg.q0(i) = p(q0_keys[i]);
-  cfg.dt = p("plant.dt");
-  cfg.period_s = p("plant.period_s");
-  cfg.command_deadline_s = deadline;
-  cfg.lockstep_guard_s = p("plant.lockstep_guard_s");
-  cfg.boot_guard_s = p("plant.boot_guard_s");
   cfg.sphere.enabled = task == 0 && p("plant.sphere") != 0.0;
   cfg.sphere.stiffness = p("plant.sphere_stiffness");
   cfg.sphere.centre = cfg.geometry.p_c;
@@ -362,91 +178,25 @@ int main(int argc, char** argv) {
   cfg.torque_time_constant_s = p("drive.torque_time_constant_s");
   cfg.encoder_bits = static_cast<int>(p("drive.encoder_bits"));
   cfg.position_noise_rad = p("drive.position_noise_rad");
-  cfg.watchdog_cycles = static_cast<std::uint32_t>(p("drive.watchdog_cycles"));
-  cfg.quick_stop_cycles = static_cast<std::uint32_t>(p("drive.quick_stop_cycles"));
-  cfg.fd_feedback = p("drive.fd_feedback") != 0.0;
-
-  // The bus URI's clock against the mode, before anything is opened.
-  hal_linux::BusUri uri;
-  if (!hal_linux::parse_bus_uri(bus_uri, &uri, &error)) {
-    std::fprintf(stderr, "lwr-plant: %s\n", error.c_str());
-    return 2;
-  }
-  if (uri.kind == hal_linux::BusKind::kSim && cfg.lockstep && !uri.sim.virtual_time) {
-    std::fprintf(stderr,
-                 "lwr-plant: lockstep needs a bus with a virtual clock the plant can drive: "
-                 "'%s' has the real clock (use sim:NAME,clock=virtual, or --mode realtime)\n",
-                 bus_uri.c_str());
-    return 2;
-  }
-  if (uri.kind == hal_linux::BusKind::kSim && !cfg.lockstep && uri.sim.virtual_time) {
-    std::fprintf(stderr,
-                 "lwr-plant: realtime needs a bus on the real clock: '%s' has clock=virtual, "
-                 "which only a lockstep time master advances\n",
-                 bus_uri.c_str());
-    return 2;
-  }
-
-  std::FILE* gt = nullptr;
-  std::vector<char> gt_buffer;
-  if (!log_path.empty()) {
-    gt = std::fopen(log_path.c_str(), "w");
-    if (gt == nullptr) {
-      std::fprintf(stderr, "lwr-plant: cannot write --log '%s': %s\n", log_path.c_str(),
-                   std::strerror(errno));
-      return 2;
-    }
-    gt_buffer.resize(1U << 20);  // once: the rows never make stdio allocate
-    std::setvbuf(gt, gt_buffer.data(), _IOFBF, gt_buffer.size());
-  }
-  std::FILE* stats_file = nullptr;
-  if (!stats_path.empty()) {
-    stats_file = std::fopen(stats_path.c_str(), "w");
-    if (stats_file == nullptr) {
-      std::fprintf(stderr, "lwr-plant: cannot write --stats '%s': %s\n", stats_path.c_str(),
-                   std::strerror(errno));
-      if (gt != nullptr) std::fclose(gt);
-      return 2;
-    }
-  }
-
-  hal_linux::StderrLogSink log("lwr-plant", level);
-  hal_linux::BusSelection sel;
-  if (!hal_linux::open_bus(bus_uri, &sel, &error)) {
-    std::fprintf(stderr, "lwr-plant: cannot open bus '%s': %s\n", bus_uri.c_str(), error.c_str());
-    if (gt != nullptr) std::fclose(gt);
-    if (stats_file != nullptr) std::fclose(stats_file);
-    return 3;
-  }
-  // --bus auto resolves only now; the same checks on what was opened.
-  const bool virt = sel.sim != nullptr && sel.sim->virtual_time();
-  const char* refuse = nullptr;
-  if (cfg.lockstep && sel.sim != nullptr && !virt) {
-    refuse = "lockstep needs a virtual-clock sim bus (sim:NAME,clock=virtual) or SocketCAN";
-  } else if (!cfg.lockstep && virt) {
-    refuse = "realtime needs a bus on the real clock";
-  }
-  if (refuse != nullptr) {
-    std::fprintf(stderr, "lwr-plant: %s; '%s' opened %s\n", refuse, bus_uri.c_str(),
-                 sel.uri.c_str());
-    if (gt != nullptr) std::fclose(gt);
-    if (stats_file != nullptr) std::fclose(stats_file);
-    return 2;
-  }
-
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
 
   lwr_plant::Stats stats;
-  const int rc = lwr_plant::run(cfg, sel, log, gt, g_stop, stats);
-  if (gt != nullptr && std::fclose(gt) != 0) {
-    std::fprintf(stderr, "lwr-plant: writing --log '%s' failed\n", log_path.c_str());
-  }
-  if (stats_file != nullptr && !write_stats(stats_file, stats)) {
-    std::fprintf(stderr, "lwr-plant: writing --stats '%s' failed\n", stats_path.c_str());
-  }
-  return rc;
+  return cli.run(
+      [&](plant_process::CommandLine::Session& s) {
+        return lwr_plant::run(cfg, s.bus, s.log, s.ground_truth, s.stop, stats);
+      },
+      stats,
+      [&] {
+        auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+        char b[512];
+        std::snprintf(b, sizeof b,
+                      ", \"energy_J_final\": %.12g, \"ft_frames\": %llu, \"ft_saturated\": %llu, "
+                      "\"hand_saturated_cycles\": %llu, \"limit_cycles\": %llu, "
+                      "\"energy_balance_error_J\": %.6g, \"hand_energy_abs_J\": %.9g, "
+                      "\"max_hand_force_N\": %.9g",
+                      stats.energy_final_j, u(stats.ft_frames), u(stats.ft_saturated),
+                      u(stats.hand_saturated_cycles), u(stats.limit_cycles),
+                      stats.energy_balance_error_j, stats.hand_energy_abs_j,
+                      stats.max_hand_force_n);
+        return std::string(b);
+      });
 }
