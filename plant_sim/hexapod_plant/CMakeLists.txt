@@ -11,5 +11,6 @@ target_compile_options(hexapod_mechanics PRIVATE ${_hexapod_opt})
 
 # hexapod-plant: the six drives and the mechanics as one process on the bus.
 add_executable(hexapod-plant src/plant_main.cpp src/plant.cpp)
-target_link_libraries(hexapod-plant PRIVATE hexapod_mechanics plant_drives hal_linux mc_warnings)
+target_link_libraries(hexapod-plant PRIVATE plant_process hexapod_mechanics plant_drives hal_linux
+                      mc_warnings)
 target_compile_options(hexapod-plant PRIVATE ${_hexapod_opt})

@@ -1,20 +1,14 @@
-// The hexapod plant run: boot, lockstep and real-time cycles (see plant.hpp). The structure is
-// arm2_plant's (plant_sim/arm2_plant/arm2_plant.cpp), with six drives and the hexapod mechanics.
+// The hexapod plant: its part of the plant process cycle (see plant.hpp; plant_sim/process), six
+// drives and the hexapod mechanics.
 #include "hexapod_plant/plant.hpp"
-
-#include <time.h>
 
 #include <algorithm>
 #include <array>
 #include <cinttypes>
 #include <cmath>
-#include <cstdarg>
-#include <cstring>
-#include <limits>
 #include <random>
 #include <span>
 
-#include "hal_linux/posix_clock.hpp"
 #include "hexapod_plant/drive_model.hpp"
 #include "plant/drive_node.hpp"
 #include "protocol/canopen.hpp"
@@ -26,12 +20,6 @@ namespace {
 namespace co = protocol::canopen;
 
 constexpr std::size_t kAxes = 6;
-constexpr std::int64_t kNoTime = std::numeric_limits<std::int64_t>::max();
-constexpr std::int64_t kPollSliceNs = 5'000'000;        // blocking waits in slices (stop requests)
-constexpr std::int64_t kIdleSleepNs = 20'000;           // virtual-clock waits for the firmware
-constexpr std::int64_t kProgressPeriodNs = 50'000'000;  // about 20 progress lines a second
-constexpr double kMaxIntervalS = 10.0;                  // longest real-time interval integrated
-constexpr int kLoggedWaitProblems = 20;                 // then only counted (summary at the end)
 
 std::string make_header() {
   std::string h = "cycle,t_s,x,y,z,yaw,pitch,roll,vx,vy,vz,wx,wy,wz";
@@ -75,282 +63,81 @@ class Row {
   std::size_t n_ = 0;
 };
 
-void sleep_ns(std::int64_t ns) {
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(ns / 1'000'000'000);
-  ts.tv_nsec = static_cast<long>(ns % 1'000'000'000);
-  nanosleep(&ts, nullptr);
-}
-
-plant::DriveNodeConfig drive_config(const Config& c) {
-  plant::DriveNodeConfig d;
-  d.heartbeat_period_ns = c.heartbeat_period_ns;
-  d.fd_feedback = c.fd_feedback;
-  for (std::size_t i = 0; i < kAxes; ++i) {
-    plant::DriveAxisConfig a;
-    a.node = static_cast<std::uint8_t>(i + 1);
-    a.effort_limit = c.effort_limit;
-    a.watchdog_cycles = c.watchdog_cycles;
-    a.state_machine.quick_stop_cycles = c.quick_stop_cycles;
-    d.axes.push_back(a);
-  }
-  return d;
-}
-
-/// The bus as the drives see it, with heartbeat pacing: once cycling, the heartbeats the drives
-/// produce (0x701..0x77F, classical) are held here and released one per control cycle, in the
-/// slack after the cycle's commands. All six fall due in the same cycle (one period for all);
-/// sent at once they would take 6 x 65 us = 390 us of bus time against a slack of 72 us at
-/// 1/16 Mbit/s (README, seed 003 schedule), and one of them would start in every idle gap of the
-/// next cycles (while the firmware computes), pushing SYNC, feedback and command past the next
-/// SYNC. Paced, a heartbeat lags its due time by at most five cycles (2.5 ms of its 100 ms period).
-class HeartbeatPacer final : public hal::CanBus {
+/// The hexapod's part of the plant process: six force drives, the mechanics, the Hall sensors,
+/// the stroke fault.
+class HexapodRobot final : public plant_process::Robot {
  public:
-  explicit HeartbeatPacer(hal::CanBus& bus) : bus_(bus) {}
-
-  hal::CanStatus send(const hal::CanFrame& f) override {
-    const bool heartbeat = !f.fd() && !f.extended() && f.id >= 0x701 && f.id <= 0x77F;
-    if (!pacing_ || !heartbeat) return bus_.send(f);
-    if (count_ == held_.size()) return hal::CanStatus::kWouldBlock;
-    held_[(head_ + count_) % held_.size()] = f;
-    ++count_;
-    return hal::CanStatus::kOk;
-  }
-  hal::CanStatus receive(hal::CanFrame& out, std::int64_t timeout_ns) override {
-    return bus_.receive(out, timeout_ns);
-  }
-  hal::CanStatus set_filters(std::span<const hal::CanFilter> filters) override {
-    return bus_.set_filters(filters);
-  }
-  [[nodiscard]] bool fd_enabled() const override { return bus_.fd_enabled(); }
-  [[nodiscard]] hal::CanCounters counters() const override { return bus_.counters(); }
-  [[nodiscard]] hal::CanBitTiming bit_timing() const override { return bus_.bit_timing(); }
-  [[nodiscard]] const char* name() const override { return bus_.name(); }
-
-  /// From now on heartbeats are held (boot-up messages before it go out at once).
-  void start_pacing() { pacing_ = true; }
-  /// Send the oldest held heartbeat, if any.
-  void release_one() {
-    if (count_ == 0) return;
-    (void)bus_.send(held_[head_]);
-    head_ = (head_ + 1) % held_.size();
-    --count_;
-  }
-
- private:
-  hal::CanBus& bus_;
-  std::array<hal::CanFrame, 32> held_{};
-  std::size_t head_ = 0;
-  std::size_t count_ = 0;
-  bool pacing_ = false;
-};
-
-class Plant {
- public:
-  Plant(const Config& c, hal_linux::BusSelection& bus, hal::LogSink& log, std::FILE* gt,
-        const std::atomic<bool>& stop, Stats& stats)
-      : cfg_(c),
-        bus_(*bus.bus),
-        sim_(bus.sim),
-        virtual_clock_(bus.sim != nullptr && bus.sim->virtual_time()),
-        timing_virtual_(virtual_clock_ && bus.sim->timing_model()),
-        log_(log),
-        gt_(gt),
-        stop_(stop),
-        stats_(stats),
-        pacer_(bus_),
-        node_(pacer_, drive_config(c), log),
-        model_(c.model),
-        hall_(c.position_resolution_m),
-        rng_(c.seed),
-        period_ns_(std::llround(c.period_s * 1e9)),
-        deadline_ns_(std::llround(c.command_deadline_s * 1e9)),
-        guard_ns_(std::llround(c.lockstep_guard_s * 1e9)),
-        boot_guard_ns_(std::llround(c.boot_guard_s * 1e9)) {
+  HexapodRobot(const Config& c, Stats& stats)
+      : cfg_(c), stats_(stats), model_(c.model), hall_(c.position_resolution_m), rng_(c.seed) {
     for (auto& t : force_) t = ForceResponse(c.force_time_constant_s);
     state_ = state_from_pose(c.x0);
     fk_R_ = state_.q.toRotationMatrix();
     fk_r_ = state_.r;
   }
 
-  int run() {
-    if (gt_ != nullptr) std::fprintf(gt_, "%s\n", ground_truth_header());
-    node_.power_on(cfg_.lockstep ? bus_now(0) : hal_linux::monotonic_ns());
-    {
-      hal::LogLine<200> l;
-      l.str(cfg_.lockstep ? "lockstep" : "real time").str(" on ").str(bus_.name());
-      if (cfg_.lockstep) {
-        l.str(virtual_clock_ ? (timing_virtual_ ? " (virtual clock, timing model)"
-                                                : " (virtual clock, no timing model)")
-                             : " (wall clock: frame time stamps are not reproducible)");
-      }
-      l.str(", drives 1..6 powered on, waiting for NMT start");
-      l.emit(log_, hal::LogLevel::kInfo);
-    }
-    progress(0.0, true);  // the first line also says: on the bus, boot-up messages sent
-    if (cfg_.lockstep) {
-      run_lockstep();
-    } else {
-      run_realtime();
-    }
-    finish();
-    return stats_.status == "ok" ? 0 : 1;
-  }
-
- private:
-  // ---- common pieces ------------------------------------------------------------------------
-
-  /// The plant's time base in lockstep: the bus's virtual time, or the notional t_k elsewhere.
-  std::int64_t bus_now(std::int64_t notional) const {
-    return virtual_clock_ ? sim_->bus_time_ns() : notional;
-  }
-
-  void fault(const char* fmt, ...) __attribute__((format(printf, 2, 3))) {
-    char text[256];
-    va_list ap;
-    va_start(ap, fmt);
-    std::vsnprintf(text, sizeof text, fmt, ap);
-    va_end(ap);
-    hal::LogLine<300> l;
-    l.str("fault: ").str(text);
-    l.emit(log_, hal::LogLevel::kError);
-    if (stats_.status == "ok") stats_.status = std::string("fault: ") + text;
-  }
-
-  void info(const char* fmt, ...) __attribute__((format(printf, 2, 3))) {
-    char text[256];
-    va_list ap;
-    va_start(ap, fmt);
-    std::vsnprintf(text, sizeof text, fmt, ap);
-    va_end(ap);
-    log_.write(hal::LogLevel::kInfo, text, std::strlen(text));
-  }
-
-  void warn_limited(int& counter, const char* fmt, ...) __attribute__((format(printf, 3, 4))) {
-    if (++counter > kLoggedWaitProblems) return;
-    char text[256];
-    va_list ap;
-    va_start(ap, fmt);
-    std::vsnprintf(text, sizeof text, fmt, ap);
-    va_end(ap);
-    log_.write(hal::LogLevel::kWarning, text, std::strlen(text));
-    if (counter == kLoggedWaitProblems) {
-      const char* more = "(further ones of this kind are only counted)";
-      log_.write(hal::LogLevel::kWarning, more, std::strlen(more));
+  void configure_drives(plant::DriveNodeConfig& d) const override {
+    for (std::size_t i = 0; i < kAxes; ++i) {
+      plant::DriveAxisConfig a;
+      a.node = static_cast<std::uint8_t>(i + 1);
+      a.effort_limit = cfg_.effort_limit;
+      a.watchdog_cycles = cfg_.watchdog_cycles;
+      a.state_machine.quick_stop_cycles = cfg_.quick_stop_cycles;
+      d.axes.push_back(a);
     }
   }
+  [[nodiscard]] const char* devices() const override { return "drives 1..6"; }
+  [[nodiscard]] const char* header() const override { return ground_truth_header(); }
 
-  void progress(double t_s, bool force) {
-    if (!cfg_.progress) return;
-    const std::int64_t now = hal_linux::monotonic_ns();
-    if (!force && now - last_progress_ns_ < kProgressPeriodNs) return;
-    last_progress_ns_ = now;
-    std::printf("progress %.3f %.3f\n", t_s, cfg_.duration_s);
-    std::fflush(stdout);
-  }
-
-  void note_foreign_sync() {
-    ++foreign_syncs_;
-    if (foreign_syncs_ == 1) {
-      const char* text = cfg_.lockstep
-                             ? "lockstep: ignoring a SYNC received from the bus (this plant is the "
-                               "SYNC producer; another producer, or own=1 on the bus URI?)"
-                             : "ignoring a SYNC received before NMT start";
-      log_.write(hal::LogLevel::kWarning, text, std::strlen(text));
-    }
-  }
-
-  /// Receive everything deliverable now. SYNCs are not the plant's in lockstep: ignored.
-  std::uint32_t drain(std::int64_t now) {
-    std::uint32_t frames = 0;
-    for (;;) {
-      const plant::DrivePollResult r = node_.poll(0, now);
-      frames += r.frames;
-      if (r.sync) note_foreign_sync();
-      if (r.frames == 0) return frames;
-    }
-  }
-
-  /// Integrate the mechanics over `interval` seconds with the setpoints latched last, in equal
-  /// steps of at most plant.dt.
-  void integrate(double interval) {
-    if (!(interval > 0.0)) return;
-    if (interval > kMaxIntervalS) {
-      info("interval of %.3f s since the previous SYNC: integrating only the last %.0f s", interval,
-           kMaxIntervalS);
-      interval = kMaxIntervalS;
-    }
+  void integrate(plant_process::Loop& loop, long long steps, double h) override {
     if (frozen_) return;
-    const auto n = std::max<long long>(1, std::llround(std::ceil(interval / cfg_.dt - 1e-9)));
-    const double h = interval / static_cast<double>(n);
-    for (long long s = 0; s < n; ++s) {
+    const auto& sp = loop.signals().setpoint;
+    for (long long s = 0; s < steps; ++s) {
       Vec6 Q;
       for (std::size_t i = 0; i < kAxes; ++i) {
-        Q[static_cast<Eigen::Index>(i)] = force_[i].step(setpoint_[i], h);
+        Q[static_cast<Eigen::Index>(i)] = force_[i].step(sp[i], h);
       }
       step_rk4(model_, state_, Q, h);
     }
-    check_stroke();
+    check_stroke(loop);
   }
 
-  /// A strut outside its stroke, or a state that is no longer finite: every drive faults and the
-  /// mechanics stay where they are (no end-stop model).
-  void check_stroke() {
-    const Geometry& g = cfg_.model.geometry;
-    const Vec6 L = model_.kinematics(state_.q.toRotationMatrix(), state_.r).length;
-    for (std::size_t i = 0; i < kAxes; ++i) {
-      const double l = L[static_cast<Eigen::Index>(i)];
-      if (!std::isfinite(l) || !state_.v.allFinite() || l < g.stroke_min || l > g.stroke_max) {
-        fault(
-            "strut %zu at %.6f m, outside its stroke [%.3f, %.3f] m (t = %.4f s): drives "
-            "faulted, mechanics frozen",
-            i + 1, l, g.stroke_min, g.stroke_max, last_t_s_);
-        for (std::size_t a = 0; a < kAxes; ++a) {
-          node_.raise_fault(a, co::EmcyCode::kGeneric, co::EmcyReason::kInternal,
-                            static_cast<std::uint32_t>(std::llround(std::abs(l) * 1e6)));
-        }
-        frozen_ = true;
-        state_.v.setZero();
-        return;
-      }
-    }
+  [[nodiscard]] double actual_effort(std::size_t axis) const override {
+    return force_[axis].actual();
   }
 
-  /// Steps 2 and 3 of a cycle: latch, sample the sensors, write the ground-truth row.
-  /// `sample_dt` is the time since the previous sample (velocity estimate; 0 for the first).
-  void latch_and_sample(std::uint64_t cycle, double t_s, double sample_dt) {
-    const plant::LatchReport rep = node_.latch();
-    if (rep.missed_mask != 0U) ++missed_cycles_;
-    for (std::size_t i = 0; i < kAxes; ++i) {
-      if ((rep.watchdog_mask & (1U << i)) != 0U) {
-        fault("watchdog: drive %zu had no valid command for %u cycles (cycle %" PRIu64
-              "): torque off, EMCY 0x8130 sent",
-              i + 1, cfg_.watchdog_cycles, cycle);
-      }
-      setpoint_[i] = node_.applied_effort(i);
-      actual_[i] = force_[i].actual();
-      if (node_.effort_limited(i)) ++stats_.effort_limited_cycles;
-      stats_.peak_force_n = std::max(stats_.peak_force_n, std::abs(setpoint_[i]));
-    }
-    const Mat3 R = state_.q.toRotationMatrix();
-    const PoseKinematics k = model_.kinematics(R, state_.r);
-    const BodyVelocities bv = model_.velocities(k, state_.v);
+  void latched(const plant::DriveNode& node, std::size_t axis, double setpoint) override {
+    if (node.effort_limited(axis)) ++stats_.effort_limited_cycles;
+    stats_.peak_force_n = std::max(stats_.peak_force_n, std::abs(setpoint));
+  }
+
+  void read_positions(std::span<double> readings) override {
+    R_ = state_.q.toRotationMatrix();
+    k_ = model_.kinematics(R_, state_.r);
+    bv_ = model_.velocities(k_, state_.v);
     for (std::size_t i = 0; i < kAxes; ++i) {
       const auto ii = static_cast<Eigen::Index>(i);
-      double reading = k.length[ii];
+      double reading = k_.length[ii];
       if (cfg_.position_noise_m > 0.0) reading += cfg_.position_noise_m * normal_(rng_);
-      reading = hall_.read(reading);
-      velocity_[i] = have_sample_ && sample_dt > 0.0 ? (reading - position_[i]) / sample_dt : 0.0;
-      position_[i] = reading;
-      stats_.peak_speed_mps = std::max(stats_.peak_speed_mps, std::abs(bv.length_rate[ii]));
+      readings[i] = hall_.read(reading);
+      stats_.peak_speed_mps = std::max(stats_.peak_speed_mps, std::abs(bv_.length_rate[ii]));
     }
-    have_sample_ = true;
-    ++stats_.cycles;
-    if (gt_ != nullptr) {
+  }
+
+  void sampled(plant_process::Loop& loop, std::uint64_t cycle, double t_s, std::FILE* gt) override {
+    const plant_process::DriveSignals& sig = loop.signals();
+    const plant::DriveNode& node = loop.node();
+    const Mat3& R = R_;
+    const PoseKinematics& k = k_;
+    const BodyVelocities& bv = bv_;
+    const auto position = std::span<const double>(sig.position.data(), kAxes);
+    const auto velocity = std::span<const double>(sig.velocity.data(), kAxes);
+    const auto setpoint = std::span<const double>(sig.setpoint.data(), kAxes);
+    const auto actual = std::span<const double>(sig.actual.data(), kAxes);
+    if (gt != nullptr) {
       // Forward kinematics of the measured lengths (Newton, warm start from the previous one):
       // the pose a controller would get from the Hall sensors.
       Vec6 meas;
-      for (std::size_t i = 0; i < kAxes; ++i) meas[static_cast<Eigen::Index>(i)] = position_[i];
+      for (std::size_t i = 0; i < kAxes; ++i) meas[static_cast<Eigen::Index>(i)] = position[i];
       if (model_.forward_kinematics(meas, fk_R_, fk_r_, 1e-11, 20) < 0) {
         fk_R_ = R;
         fk_r_ = state_.r;
@@ -363,422 +150,74 @@ class Plant {
       for (int c = 0; c < 6; ++c) row_.num(state_.v[c]);
       for (int c = 0; c < 6; ++c) row_.num(k.length[c]);
       for (int c = 0; c < 6; ++c) row_.num(bv.length_rate[c]);
-      for (const double v : position_) row_.num(v);
-      for (const double v : velocity_) row_.num(v);
-      for (const double v : setpoint_) row_.num(v);
-      for (const double v : actual_) row_.num(v);
+      for (const double v : position) row_.num(v);
+      for (const double v : velocity) row_.num(v);
+      for (const double v : setpoint) row_.num(v);
+      for (const double v : actual) row_.num(v);
       for (int c = 0; c < 6; ++c) row_.num(k.alpha[c]);
       for (int c = 0; c < 6; ++c) row_.num(k.beta[c]);
       for (int c = 0; c < 3; ++c) row_.num(fk_r_[c]);
       for (std::size_t i = 0; i < kAxes; ++i) {
-        row_.integer(static_cast<int>(node_.state_machine(i).state()));
+        row_.integer(static_cast<int>(node.state_machine(i).state()));
       }
-      row_.write(gt_);
+      row_.write(gt);
     }
   }
 
-  void publish() { node_.publish_feedback(position_, velocity_, actual_); }
-
-  void send_sync() {
-    hal::CanFrame f;
-    (void)co::encode_sync(co::Sync{sync_counter_.next()}, f);
-    if (bus_.send(f) != hal::CanStatus::kOk) ++sync_send_failures_;
+  [[nodiscard]] const char* ended() const override {
+    return frozen_ ? "the stroke fault" : nullptr;
   }
 
-  bool all_stopped() const { return node_.stopped_axes() == kAxes; }
-
-  /// Lockstep on the user-space bus: fewer nodes than at NMT start (the firmware process left;
-  /// the bus logger or another node leaving counts too). A leaving node's frames that had not won
-  /// the bus are discarded, so an NMT stop sent just before leaving may never arrive: waiting
-  /// for it would only run into the wall-clock guard, watchdog_cycles times.
-  bool firmware_departed() {
-    if (sim_ == nullptr || joined_at_start_ == 0) return false;
-    // checked on the wall clock every few waits only (joined_nodes() takes the bus mutex)
-    if (++departure_polls_ % 64 != 0) return false;
-    return sim_->joined_nodes() < joined_at_start_;
+  void finish(const plant_process::Loop&) override {
+    const Mat3 R = state_.q.toRotationMatrix();
+    stats_.energy_final_j =
+        model_.kinetic_energy(R, state_.r, state_.v) + model_.potential_energy(R, state_.r);
   }
 
-  void finish() {
+  void drive_tail(std::size_t axis, const plant_process::DriveSignals& sig, char* buf,
+                  std::size_t size) const override {
+    std::snprintf(buf, size, ", last reading %.6f m", sig.position[axis]);
+  }
+
+ private:
+  /// A strut outside its stroke, or a state that is no longer finite: every drive faults and the
+  /// mechanics stay where they are (no end-stop model).
+  void check_stroke(plant_process::Loop& loop) {
+    const Geometry& g = cfg_.model.geometry;
+    const Vec6 L = model_.kinematics(state_.q.toRotationMatrix(), state_.r).length;
     for (std::size_t i = 0; i < kAxes; ++i) {
-      const plant::AxisCounters& c = node_.counters(i);
-      stats_.watchdog_faults += c.watchdog_faults;
-      stats_.emcy_sent += c.emcy_sent;
-      stats_.commands_rejected += c.commands_rejected;
-    }
-    stats_.missed_command_cycles = missed_cycles_;
-    {
-      const Mat3 R = state_.q.toRotationMatrix();
-      stats_.energy_final_j =
-          model_.kinetic_energy(R, state_.r, state_.v) + model_.potential_energy(R, state_.r);
-    }
-    if (gt_ != nullptr) std::fflush(gt_);
-    progress(last_t_s_, true);
-    const auto& rj = node_.rejects();
-    info("%" PRIu64 " cycles, %" PRIu64
-         " with a missed command (%d late, %d past the guard), "
-         "%" PRIu64 " watchdog faults, %" PRIu64 " EMCY sent, %" PRIu64
-         " commands rejected (crc %u, repeated %u, sequence %u, length %u, kind %u, id %u, "
-         "malformed %u), %" PRIu64 " foreign SYNCs, %" PRIu64 " SYNC send failures",
-         stats_.cycles, stats_.missed_command_cycles, late_cycles_, guard_cycles_,
-         stats_.watchdog_faults, stats_.emcy_sent, stats_.commands_rejected, rj.bad_crc,
-         rj.repeated, rj.wrong_sequence, rj.bad_length, rj.wrong_kind, rj.wrong_id, rj.malformed,
-         foreign_syncs_, sync_send_failures_);
-    for (std::size_t i = 0; i < kAxes; ++i) {
-      info("drive %zu: %s, NMT %s, last reading %.6f m", i + 1,
-           protocol::to_string(node_.state_machine(i).state()),
-           protocol::to_string(node_.nmt(i).state()), position_[i]);
-    }
-    if (!cfg_.lockstep) {
-      info(
-          "real time: %.6f s integrated beyond SYNCs that came early, taken off the next "
-          "intervals (%.6f s left over at the end)",
-          ahead_excess_s_, carry_s_);
-    }
-    info("status %s", stats_.status.c_str());
-  }
-
-  // ---- lockstep -----------------------------------------------------------------------------
-
-  /// Until NMT start: answer NMT, step virtual time for frames on their way.
-  bool boot_lockstep() {
-    const std::int64_t guard_end = hal_linux::monotonic_ns() + boot_guard_ns_;
-    for (;;) {
-      if (stop_.load()) {
-        fault("stopped by signal before NMT start");
-        return false;
-      }
-      (void)drain(bus_now(0));
-      if (node_.operational_axes() > 0) return true;
-      if (timing_virtual_) {
-        const std::int64_t nd = sim_->next_delivery_ns();
-        if (nd != kNoTime) {
-          (void)sim_->set_virtual_time_ns(nd);
-          continue;
+      const double l = L[static_cast<Eigen::Index>(i)];
+      if (!std::isfinite(l) || !state_.v.allFinite() || l < g.stroke_min || l > g.stroke_max) {
+        loop.fault(
+            "strut %zu at %.6f m, outside its stroke [%.3f, %.3f] m (t = %.4f s): drives "
+            "faulted, mechanics frozen",
+            i + 1, l, g.stroke_min, g.stroke_max, loop.t_s());
+        for (std::size_t a = 0; a < kAxes; ++a) {
+          loop.node().raise_fault(a, co::EmcyCode::kGeneric, co::EmcyReason::kInternal,
+                                  static_cast<std::uint32_t>(std::llround(std::abs(l) * 1e6)));
         }
-      }
-      const std::int64_t wall = hal_linux::monotonic_ns();
-      if (wall >= guard_end) {
-        fault("no NMT start from the firmware within %.3g s (plant.boot_guard_s)",
-              cfg_.boot_guard_s);
-        return false;
-      }
-      if (timing_virtual_) {
-        sleep_ns(kIdleSleepNs);
-      } else {
-        const plant::DrivePollResult r =
-            node_.poll(std::min(guard_end - wall, kPollSliceNs), bus_now(0));
-        if (r.sync) note_foreign_sync();
-      }
-    }
-  }
-
-  struct WaitResult {
-    bool complete = false;
-    bool late = false;      ///< timing model: the commands were (or will be) on the bus only after
-                            ///< the virtual deadline
-    bool guard = false;     ///< the wall-clock guard expired
-    bool departed = false;  ///< a node left the user-space bus (see firmware_departed())
-    std::uint32_t frames = 0;
-  };
-
-  /// Step 3 of a lockstep cycle (see arm2_plant.hpp). With the timing model the virtual time is
-  /// stepped only to delivery instants, never past t_k+1, and the wait goes on in wall time
-  /// while nothing is on the bus. It ends when the commands are complete or when the next
-  /// delivery lies beyond t_k+1: then nothing the firmware still sends can arrive before
-  /// SYNC k+1 either (it queues behind that frame), so ending the wait does not depend on how
-  /// fast the firmware's process runs. The deadline only classifies: commands that arrive after
-  /// it are late (counted and logged) but, arriving before SYNC k+1, are latched at SYNC k+1 as
-  /// a CST drive does.
-  WaitResult wait_commands(std::int64_t t_k) {
-    WaitResult w;
-    const std::int64_t wall_end = hal_linux::monotonic_ns() + guard_ns_;
-    const std::int64_t deadline = t_k + deadline_ns_;
-    const std::int64_t next_sync = t_k + period_ns_;
-    for (;;) {
-      w.frames += drain(bus_now(t_k));
-      if (node_.commands_complete()) {
-        w.complete = true;
-        w.late = timing_virtual_ && sim_->bus_time_ns() > deadline;
-        return w;
-      }
-      if (stop_.load()) return w;
-      if (firmware_departed()) {
-        w.departed = true;
-        return w;
-      }
-      if (timing_virtual_) {
-        const std::int64_t nd = sim_->next_delivery_ns();
-        if (nd != kNoTime) {
-          if (nd <= next_sync) {
-            (void)sim_->set_virtual_time_ns(nd);
-            continue;
-          }
-          w.late = true;
-          return w;
-        }
-      }
-      const std::int64_t wall = hal_linux::monotonic_ns();
-      if (wall >= wall_end) {
-        w.guard = true;
-        return w;
-      }
-      if (timing_virtual_) {
-        sleep_ns(kIdleSleepNs);  // the firmware computes: no virtual time passes, nothing queued
-      } else {
-        const plant::DrivePollResult r =
-            node_.poll(std::min(wall_end - wall, kPollSliceNs), bus_now(t_k));
-        w.frames += r.frames;
-        if (r.sync) note_foreign_sync();
-      }
-    }
-  }
-
-  void run_lockstep() {
-    if (!boot_lockstep()) return;
-    pacer_.start_pacing();
-    joined_at_start_ = sim_ != nullptr ? sim_->joined_nodes() : 0;
-    const std::int64_t start = bus_now(0);
-    const std::int64_t t0 = (start + period_ns_ - 1) / period_ns_ * period_ns_;
-    const double run_s = cfg_.duration_s + 2.0;
-    const auto cycles_max = static_cast<std::uint64_t>(std::ceil(run_s / cfg_.period_s - 1e-9));
-    info("NMT start: cycling from t = %.6f s (bus time), at most %" PRIu64 " cycles", t0 * 1e-9,
-         cycles_max);
-    std::uint32_t silent = 0;
-    for (std::uint64_t k = 0;; ++k) {
-      if (stop_.load()) {
-        fault("stopped by signal");
-        return;
-      }
-      if (k >= cycles_max) {
-        info("duration ran out (%.3f s + 2 s) after %" PRIu64 " cycles", cfg_.duration_s, k);
-        return;
-      }
-      const std::int64_t t_k = t0 + static_cast<std::int64_t>(k) * period_ns_;
-      const double t_s = static_cast<double>(k) * cfg_.period_s;
-      last_t_s_ = t_s;
-      if (virtual_clock_) (void)sim_->set_virtual_time_ns(t_k);
-      // What arrived before t_k is latched at t_k. The end of the run by NMT stop is decided
-      // only after a wait (below), never here: a stop that arrives just after the commands
-      // then ends the run after the same number of rows whichever side of this drain it falls.
-      (void)drain(t_k);
-      // The firmware is gone when no frame at all came for watchdog_cycles waits: this latch is
-      // the one in which the enabled drives' watchdogs fire (torque off, EMCY); then the end.
-      const bool gone = silent >= cfg_.watchdog_cycles;
-      if (gone) {
-        fault(
-            "no frame from the firmware for %u cycles (plant.lockstep_guard_s = %.3g s each): "
-            "the drives' watchdogs fire",
-            silent, cfg_.lockstep_guard_s);
-      }
-      latch_and_sample(k, t_s, cfg_.period_s);
-      if (gone) return;
-      if (frozen_) {
-        publish();  // the faulted statuswords (the EMCYs went out with the fault)
-        info("run ended by the stroke fault after %" PRIu64 " cycles", stats_.cycles);
-        return;
-      }
-      send_sync();
-      publish();
-      progress(t_s, false);
-      const WaitResult w = wait_commands(t_k);
-      if (w.late) {
-        ++late_cycles_;
-        warn_limited(late_warnings_,
-                     "cycle %" PRIu64
-                     ": command(s) on the bus only after the virtual deadline "
-                     "(%.0f us after SYNC)",
-                     k, cfg_.command_deadline_s * 1e6);
-      } else if (w.guard) {
-        ++guard_cycles_;
-        warn_limited(guard_warnings_,
-                     "cycle %" PRIu64
-                     ": no command from every operational drive within %.3g s "
-                     "(plant.lockstep_guard_s): a missed command",
-                     k, cfg_.lockstep_guard_s);
-      }
-      if (w.departed) {
-        bool enabled = false;
-        for (std::size_t i = 0; i < kAxes; ++i)
-          enabled = enabled || node_.state_machine(i).torque_enabled();
-        if (enabled) {
-          fault("the firmware left the bus (cycle %" PRIu64 ") with drives still enabled", k);
-        } else {
-          info("the firmware left the bus after cycle %" PRIu64
-               " with every drive disabled (frames it queued last did not win the bus before it "
-               "left, e.g. NMT stop): end of the run",
-               k);
-        }
-        return;
-      }
-      silent = w.guard && w.frames == 0 ? silent + 1 : 0;
-      // Heartbeats go out once the firmware is done with the cycle: queued earlier they would
-      // contend with its commands, and which frame won would depend on process scheduling.
-      node_.service_heartbeats(t_k);
-      pacer_.release_one();
-      if (all_stopped()) {
-        info("every drive stopped by NMT after %" PRIu64 " cycles", stats_.cycles);
-        return;
-      }
-      integrate(cfg_.period_s);
-    }
-  }
-
-  // ---- real time ----------------------------------------------------------------------------
-
-  void run_realtime() {
-    const std::int64_t boot_end = hal_linux::monotonic_ns() + boot_guard_ns_;
-    bool started = false;  // NMT start seen
-    bool cycling = false;  // first SYNC after NMT start handled
-    std::int64_t start_wall = 0;
-    std::int64_t t0 = 0;
-    std::int64_t t_prev = 0;
-    std::int64_t last_sync_wall = 0;
-    const std::int64_t sync_timeout_ns =
-        static_cast<std::int64_t>(cfg_.watchdog_cycles) * period_ns_;
-    const auto run_ns = static_cast<std::int64_t>(std::llround((cfg_.duration_s + 2.0) * 1e9));
-    for (;;) {
-      if (stop_.load()) {
-        fault("stopped by signal");
-        return;
-      }
-      std::int64_t now = hal_linux::monotonic_ns();
-      node_.service_heartbeats(now);
-      if (cycling && r_prev_sync_) {
-        pacer_.release_one();  // one per cycle, after the cycle's feedback
-        r_prev_sync_ = false;
-      }
-      const plant::DrivePollResult r = node_.poll(kPollSliceNs, now);
-      now = hal_linux::monotonic_ns();
-      if (!started && node_.operational_axes() > 0) {
-        started = true;
-        start_wall = now;
-        info("NMT start: waiting for SYNC");
-        pacer_.start_pacing();
-      }
-      if (r.sync) {
-        if (!started) {
-          note_foreign_sync();
-        } else {
-          const std::int64_t t = r.sync_time_ns;
-          double interval = 0.0;
-          if (!cycling) {
-            cycling = true;
-            t0 = t;
-          } else {
-            interval = static_cast<double>(t - t_prev) * 1e-9;
-            // Integrated ahead after the previous SYNC (below): only the rest of the measured
-            // interval. A SYNC that came early leaves the plant ahead by the difference: carried
-            // over and taken off the next integration ahead, so the plant's time follows the
-            // SYNCs' on average (ahead_excess_s_ sums it for the log).
-            const double rest = interval - ahead_s_ - carry_s_;
-            carry_s_ = 0.0;
-            if (rest > 1e-9) {
-              integrate(rest);
-            } else if (rest < -1e-9) {
-              carry_s_ = -rest;
-              ahead_excess_s_ += -rest;
-            }
-            ahead_s_ = 0.0;
-          }
-          t_prev = t;
-          last_sync_wall = now;
-          last_t_s_ = static_cast<double>(t - t0) * 1e-9;
-          latch_and_sample(r.cycle, last_t_s_, interval);
-          publish();
-          r_prev_sync_ = true;
-          if (frozen_) {
-            info("run ended by the stroke fault after %" PRIu64 " cycles", stats_.cycles);
-            return;
-          }
-          // The force for [t_k, t_k+1) is latched now: integrate the nominal period at once, so
-          // that the next SYNC's feedback leaves without the integration's compute time (the
-          // hexapod's 20 RK4 steps per period take a few hundred us).
-          ahead_s_ = std::max(0.0, cfg_.period_s - carry_s_);
-          carry_s_ -= cfg_.period_s - ahead_s_;
-          integrate(ahead_s_);
-          progress(last_t_s_, false);
-        }
-      }
-      if (started && all_stopped()) {
-        info("every drive stopped by NMT after %" PRIu64 " cycles", stats_.cycles);
-        return;
-      }
-      if (!started && now >= boot_end) {
-        fault("no NMT start from the firmware within %.3g s (plant.boot_guard_s)",
-              cfg_.boot_guard_s);
-        return;
-      }
-      if (started && !cycling && now - start_wall >= boot_guard_ns_) {
-        fault("no SYNC from the firmware within %.3g s of NMT start (plant.boot_guard_s)",
-              cfg_.boot_guard_s);
-        return;
-      }
-      if (cycling && node_.operational_axes() > 0 && now - last_sync_wall >= sync_timeout_ns) {
-        const std::uint32_t mask = node_.expire_watchdogs(cfg_.watchdog_cycles);
-        fault("no SYNC from the firmware for %u periods (%.1f ms): %s", cfg_.watchdog_cycles,
-              static_cast<double>(now - last_sync_wall) * 1e-6,
-              mask != 0U ? "enabled drives faulted by the watchdog, EMCY 0x8130 sent"
-                         : "no drive was enabled");
-        return;
-      }
-      if (cycling && t_prev - t0 >= run_ns) {
-        info("duration ran out (%.3f s + 2 s) after %" PRIu64 " cycles", cfg_.duration_s,
-             stats_.cycles);
+        frozen_ = true;
+        state_.v.setZero();
         return;
       }
     }
   }
 
   const Config& cfg_;
-  hal::CanBus& bus_;
-  hal_linux::SimCanBus* sim_;
-  bool virtual_clock_;
-  bool timing_virtual_;
-  hal::LogSink& log_;
-  std::FILE* gt_;
-  const std::atomic<bool>& stop_;
   Stats& stats_;
-
-  HeartbeatPacer pacer_;
-  plant::DriveNode node_;
   Hexapod model_;
   HallSensor hall_;
   std::array<ForceResponse, kAxes> force_{};
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
   State state_{};
+  Mat3 R_ = Mat3::Identity();  ///< the sample's rotation, kinematics and velocities
+  PoseKinematics k_{};
+  BodyVelocities bv_{};
   Mat3 fk_R_ = Mat3::Identity();
   Vec3 fk_r_ = Vec3::Zero();
   bool frozen_ = false;
-  bool r_prev_sync_ = false;
-  std::size_t joined_at_start_ = 0;
-  double ahead_s_ = 0.0;         ///< real time: integrated beyond the last SYNC [s]
-  double ahead_excess_s_ = 0.0;  ///< real time: total integrated past SYNCs that came early [s]
-  double carry_s_ = 0.0;         ///< real time: ahead of the last SYNC, still to be taken off [s]
-  std::uint64_t departure_polls_ =
-      0;  ///< real time: a SYNC was handled since the last heartbeat release
   Row row_;
-
-  std::array<double, kAxes> setpoint_{};  ///< force setpoints latched for the current interval
-  std::array<double, kAxes> actual_{};    ///< actual forces at the last sample
-  std::array<double, kAxes> position_{};  ///< Hall-sensor readings at the last sample
-  std::array<double, kAxes> velocity_{};
-  bool have_sample_ = false;
-
-  co::SyncCounter sync_counter_;
-  std::int64_t period_ns_;
-  std::int64_t deadline_ns_;
-  std::int64_t guard_ns_;
-  std::int64_t boot_guard_ns_;
-  std::int64_t last_progress_ns_ = 0;
-  double last_t_s_ = 0.0;
-  std::uint64_t missed_cycles_ = 0;
-  std::uint64_t foreign_syncs_ = 0;
-  std::uint64_t sync_send_failures_ = 0;
-  int late_cycles_ = 0;
-  int guard_cycles_ = 0;
-  int late_warnings_ = 0;
-  int guard_warnings_ = 0;
 };
 
 }  // namespace
@@ -787,8 +226,8 @@ const char* ground_truth_header() { return header().c_str(); }
 
 int run(const Config& config, hal_linux::BusSelection& bus, hal::LogSink& log,
         std::FILE* ground_truth, const std::atomic<bool>& stop, Stats& stats) {
-  Plant p(config, bus, log, ground_truth, stop, stats);
-  return p.run();
+  HexapodRobot hexapod(config, stats);
+  return plant_process::run(config, hexapod, bus, log, ground_truth, stop, stats);
 }
 
 }  // namespace hexapod_plant

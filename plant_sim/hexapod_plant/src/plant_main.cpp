@@ -7,7 +7,8 @@
 //                 [--check-params] [--log-level LEVEL]
 //
 // The command line, the checks (status 2 before the bus is opened), the bus/mode rules, the
-// progress lines and the exit statuses are those of arm2-plant (plant_sim/arm2_plant).
+// progress lines and the exit statuses are those of every plant process (plant_sim/process,
+// plant_process/command_line.hpp).
 //
 // Files:
 //   --log FILE    ground truth, one row per control cycle at t_k, columns
@@ -26,28 +27,13 @@
 // Sensors: Hall sensor = true length + Gaussian noise (drive.position_noise_m, std::mt19937_64
 // seeded with --seed, struts 1..6 each cycle) quantised to drive.position_resolution_m; no
 // velocity sensor: the velocity field is the difference quotient of two readings.
-#include <signal.h>
-
-#include <atomic>
-#include <cerrno>
-#include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
-#include <numbers>
 #include <string>
-#include <vector>
 
-#include "hal/platform.hpp"
-#include "hal_linux/bus_factory.hpp"
-#include "hal_linux/params.hpp"
-#include "hal_linux/stderr_log.hpp"
 #include "hexapod_plant/plant.hpp"
+#include "plant_process/command_line.hpp"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop.store(true); }
 
 // Defaults: the hexapod contract (GEOMETRY.md) and Table 1 of seed 003.
 const hal::ParamSpec kParams[] = {
@@ -139,182 +125,16 @@ const hal::ParamSpec kParams[] = {
      "1: one CAN FD feedback frame per drive (0x380+n) instead of two classical ones"},
 };
 
-void usage(FILE* out) {
-  std::fprintf(out,
-               "usage: hexapod-plant [--bus URI] [--mode lockstep|realtime] [--duration S] "
-               "[--seed N]\n"
-               "                  [--log FILE] [--stats FILE] [--progress] [--set KEY=VALUE]...\n"
-               "                  [--list-params] [--check-params] [--log-level LEVEL]\n"
-               "  --bus URI        %s\n"
-               "  --mode M         lockstep (default: the plant is the time master) or realtime\n"
-               "  --duration S     run length in seconds (default 5); the plant stops at S + 2 s\n"
-               "  --seed N         seed of the position noise (default 0)\n"
-               "  --log FILE       ground-truth CSV, one row per control cycle\n"
-               "  --stats FILE     JSON statistics written at exit\n"
-               "  --progress       'progress <t_s> <duration_s>' lines on stdout\n"
-               "  --set KEY=VALUE  override a parameter (see --list-params)\n"
-               "  --check-params   validate the --set values and exit (status 0: all valid)\n",
-               hal_linux::bus_uri_help());
-}
-
-bool parse_u64(const char* text, std::uint64_t* out) {
-  if (text == nullptr || *text < '0' || *text > '9') return false;
-  errno = 0;
-  char* end = nullptr;
-  const unsigned long long v = std::strtoull(text, &end, 10);
-  if (errno != 0 || *end != '\0') return false;
-  *out = v;
-  return true;
-}
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\u%04x", static_cast<unsigned>(c));
-      out += b;
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
-
-bool write_stats(std::FILE* f, const hexapod_plant::Stats& s) {
-  std::fprintf(f,
-               "{\"status\": %s, \"cycles\": %llu, \"watchdog_faults\": %llu, \"emcy_sent\": %llu, "
-               "\"commands_rejected\": %llu, \"missed_command_cycles\": %llu, "
-               "\"effort_limited_cycles\": %llu, \"energy_J_final\": %.12g, "
-               "\"peak_force_N\": %.12g, \"peak_speed_mps\": %.12g}\n",
-               json_string(s.status).c_str(), static_cast<unsigned long long>(s.cycles),
-               static_cast<unsigned long long>(s.watchdog_faults),
-               static_cast<unsigned long long>(s.emcy_sent),
-               static_cast<unsigned long long>(s.commands_rejected),
-               static_cast<unsigned long long>(s.missed_command_cycles),
-               static_cast<unsigned long long>(s.effort_limited_cycles), s.energy_final_j,
-               s.peak_force_n, s.peak_speed_mps);
-  return std::fclose(f) == 0;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string bus_uri = "auto";
-  std::string mode = "lockstep";
-  std::string log_path;
-  std::string stats_path;
-  std::vector<std::string> sets;
-  double duration = 5.0;
-  std::uint64_t seed = 0;
-  bool progress = false;
-  bool list = false;
-  bool check = false;
-  hal::LogLevel level = hal::LogLevel::kInfo;
-
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      usage(stdout);
-      return 0;
-    }
-    if (a == "--progress") {
-      progress = true;
-      continue;
-    }
-    if (a == "--list-params") {
-      list = true;
-      continue;
-    }
-    if (a == "--check-params") {
-      check = true;
-      continue;
-    }
-    const bool takes_value = a == "--bus" || a == "--mode" || a == "--duration" || a == "--seed" ||
-                             a == "--log" || a == "--stats" || a == "--set" || a == "--log-level";
-    if (!takes_value) {
-      std::fprintf(stderr, "hexapod-plant: unknown argument '%s' (see --help)\n", a.c_str());
-      return 2;
-    }
-    if (i + 1 >= argc) {
-      std::fprintf(stderr, "hexapod-plant: %s needs a value\n", a.c_str());
-      return 2;
-    }
-    const char* v = argv[++i];
-    if (a == "--bus") {
-      bus_uri = v;
-    } else if (a == "--mode") {
-      mode = v;
-      if (mode != "lockstep" && mode != "realtime") {
-        std::fprintf(stderr, "hexapod-plant: --mode takes lockstep or realtime, not '%s'\n", v);
-        return 2;
-      }
-    } else if (a == "--duration") {
-      if (!hal_linux::parse_number(v, &duration) || !(duration > 0.0) || duration > 1e6) {
-        std::fprintf(stderr, "hexapod-plant: --duration takes seconds in (0, 1e6], not '%s'\n", v);
-        return 2;
-      }
-    } else if (a == "--seed") {
-      if (!parse_u64(v, &seed)) {
-        std::fprintf(stderr, "hexapod-plant: --seed takes an unsigned 64-bit integer, not '%s'\n",
-                     v);
-        return 2;
-      }
-    } else if (a == "--log") {
-      log_path = v;
-    } else if (a == "--stats") {
-      stats_path = v;
-    } else if (a == "--set") {
-      sets.emplace_back(v);
-    } else if (a == "--log-level") {
-      if (!hal_linux::parse_log_level(v, &level)) {
-        std::fprintf(stderr,
-                     "hexapod-plant: unknown log level '%s' (debug, info, warning, error)\n", v);
-        return 2;
-      }
-    }
-  }
-
-  if (list) {
-    std::fputs(hal_linux::format_param_table(kParams).c_str(), stdout);
-    return 0;
-  }
-  hal_linux::ParamValues pv;
-  std::string error;
-  if (!hal_linux::apply_param_overrides(kParams, sets, &pv, &error)) {
-    std::fprintf(stderr, "hexapod-plant: %s\n", error.c_str());
-    return 2;
-  }
-  auto p = [&](const char* key) {
-    return pv.values[static_cast<std::size_t>(hal::find_param(kParams, key))];
-  };
-  if (p("plant.dt") > p("plant.period_s")) {
-    std::fprintf(stderr,
-                 "hexapod-plant: parameter 'plant.dt' = %g is larger than plant.period_s = %g\n",
-                 p("plant.dt"), p("plant.period_s"));
-    return 2;
-  }
-  // Not given: 0.8 of the period (the default value is 0.8 of the default period).
-  const bool deadline_given =
-      pv.overridden[static_cast<std::size_t>(hal::find_param(kParams, "plant.command_deadline_s"))];
-  const double deadline =
-      deadline_given ? p("plant.command_deadline_s") : 0.8 * p("plant.period_s");
-  if (deadline > p("plant.period_s")) {
-    std::fprintf(stderr,
-                 "hexapod-plant: parameter 'plant.command_deadline_s' = %g is larger than "
-                 "plant.period_s = %g\n",
-                 p("plant.command_deadline_s"), p("plant.period_s"));
-    return 2;
-  }
+  plant_process::CommandLine cli(
+      {"hexapod-plant", kParams, "seed of the position noise (default 0)"});
+  if (const int rc = cli.parse(argc, argv); rc >= 0) return rc;
+  auto p = [&](const char* key) { return cli.value(key); };
 
   hexapod_plant::Config cfg;
-  cfg.lockstep = mode == "lockstep";
-  cfg.duration_s = duration;
-  cfg.seed = seed;
-  cfg.progress = progress;
+  cli.fill(cfg);
   {
     hexapod_plant::Params& m = cfg.model;
     m.geometry.r_b = p("plant.r_b");
@@ -349,18 +169,10 @@ int main(int argc, char** argv) {
   }
   cfg.x0 << p("plant.dx0"), p("plant.dy0"), p("plant.z_home") + p("plant.dz0"), p("plant.dyaw0"),
       p("plant.dpitch0"), p("plant.droll0");
-  cfg.dt = p("plant.dt");
-  cfg.period_s = p("plant.period_s");
-  cfg.command_deadline_s = deadline;
-  cfg.lockstep_guard_s = p("plant.lockstep_guard_s");
-  cfg.boot_guard_s = p("plant.boot_guard_s");
   cfg.effort_limit = p("drive.effort_limit");
   cfg.force_time_constant_s = p("drive.force_time_constant_s");
   cfg.position_noise_m = p("drive.position_noise_m");
   cfg.position_resolution_m = p("drive.position_resolution_m");
-  cfg.watchdog_cycles = static_cast<std::uint32_t>(p("drive.watchdog_cycles"));
-  cfg.quick_stop_cycles = static_cast<std::uint32_t>(p("drive.quick_stop_cycles"));
-  cfg.fd_feedback = p("drive.fd_feedback") != 0.0;
   {
     // The initial pose must be one the struts can reach.
     const hexapod_plant::Hexapod model(cfg.model);
@@ -368,98 +180,26 @@ int main(int argc, char** argv) {
     const hexapod_plant::Vec6 L = model.kinematics(s0.q.toRotationMatrix(), s0.r).length;
     for (int j = 0; j < 6; ++j) {
       if (!(L[j] >= cfg.model.geometry.stroke_min && L[j] <= cfg.model.geometry.stroke_max)) {
-        std::fprintf(stderr,
-                     "hexapod-plant: the initial pose puts strut %d at %.4f m, outside the stroke "
-                     "[%g, %g] m\n",
-                     j + 1, L[j], cfg.model.geometry.stroke_min, cfg.model.geometry.stroke_max);
-        return 2;
+        return cli.error("the initial pose puts strut %d at %.4f m, outside the stroke [%g, %g] m",
+                         j + 1, L[j], cfg.model.geometry.stroke_min, cfg.model.geometry.stroke_max);
       }
     }
   }
-  if (check) return 0;
-
-  // The bus URI's clock against the mode, before anything is opened.
-  hal_linux::BusUri uri;
-  if (!hal_linux::parse_bus_uri(bus_uri, &uri, &error)) {
-    std::fprintf(stderr, "hexapod-plant: %s\n", error.c_str());
-    return 2;
-  }
-  if (uri.kind == hal_linux::BusKind::kSim && cfg.lockstep && !uri.sim.virtual_time) {
-    std::fprintf(stderr,
-                 "hexapod-plant: lockstep needs a bus with a virtual clock the plant can drive: "
-                 "'%s' has the real clock (use sim:NAME,clock=virtual, or --mode realtime)\n",
-                 bus_uri.c_str());
-    return 2;
-  }
-  if (uri.kind == hal_linux::BusKind::kSim && !cfg.lockstep && uri.sim.virtual_time) {
-    std::fprintf(stderr,
-                 "hexapod-plant: realtime needs a bus on the real clock: '%s' has clock=virtual, "
-                 "which only a lockstep time master advances\n",
-                 bus_uri.c_str());
-    return 2;
-  }
-
-  std::FILE* gt = nullptr;
-  std::vector<char> gt_buffer;
-  if (!log_path.empty()) {
-    gt = std::fopen(log_path.c_str(), "w");
-    if (gt == nullptr) {
-      std::fprintf(stderr, "hexapod-plant: cannot write --log '%s': %s\n", log_path.c_str(),
-                   std::strerror(errno));
-      return 2;
-    }
-    gt_buffer.resize(1U << 20);  // once: the rows never make stdio allocate
-    std::setvbuf(gt, gt_buffer.data(), _IOFBF, gt_buffer.size());
-  }
-  std::FILE* stats_file = nullptr;
-  if (!stats_path.empty()) {
-    stats_file = std::fopen(stats_path.c_str(), "w");
-    if (stats_file == nullptr) {
-      std::fprintf(stderr, "hexapod-plant: cannot write --stats '%s': %s\n", stats_path.c_str(),
-                   std::strerror(errno));
-      if (gt != nullptr) std::fclose(gt);
-      return 2;
-    }
-  }
-
-  hal_linux::StderrLogSink log("hexapod-plant", level);
-  hal_linux::BusSelection sel;
-  if (!hal_linux::open_bus(bus_uri, &sel, &error)) {
-    std::fprintf(stderr, "hexapod-plant: cannot open bus '%s': %s\n", bus_uri.c_str(),
-                 error.c_str());
-    if (gt != nullptr) std::fclose(gt);
-    if (stats_file != nullptr) std::fclose(stats_file);
-    return 3;
-  }
-  // --bus auto resolves only now; the same checks on what was opened.
-  const bool virt = sel.sim != nullptr && sel.sim->virtual_time();
-  const char* refuse = nullptr;
-  if (cfg.lockstep && sel.sim != nullptr && !virt) {
-    refuse = "lockstep needs a virtual-clock sim bus (sim:NAME,clock=virtual) or SocketCAN";
-  } else if (!cfg.lockstep && virt) {
-    refuse = "realtime needs a bus on the real clock";
-  }
-  if (refuse != nullptr) {
-    std::fprintf(stderr, "hexapod-plant: %s; '%s' opened %s\n", refuse, bus_uri.c_str(),
-                 sel.uri.c_str());
-    if (gt != nullptr) std::fclose(gt);
-    if (stats_file != nullptr) std::fclose(stats_file);
-    return 2;
-  }
-
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  if (cli.check_only()) return 0;
 
   hexapod_plant::Stats stats;
-  const int rc = hexapod_plant::run(cfg, sel, log, gt, g_stop, stats);
-  if (gt != nullptr && std::fclose(gt) != 0) {
-    std::fprintf(stderr, "hexapod-plant: writing --log '%s' failed\n", log_path.c_str());
-  }
-  if (stats_file != nullptr && !write_stats(stats_file, stats)) {
-    std::fprintf(stderr, "hexapod-plant: writing --stats '%s' failed\n", stats_path.c_str());
-  }
-  return rc;
+  return cli.run(
+      [&](plant_process::CommandLine::Session& s) {
+        return hexapod_plant::run(cfg, s.bus, s.log, s.ground_truth, s.stop, stats);
+      },
+      stats,
+      [&] {
+        char b[256];
+        std::snprintf(b, sizeof b,
+                      ", \"effort_limited_cycles\": %llu, \"energy_J_final\": %.12g, "
+                      "\"peak_force_N\": %.12g, \"peak_speed_mps\": %.12g",
+                      static_cast<unsigned long long>(stats.effort_limited_cycles),
+                      stats.energy_final_j, stats.peak_force_n, stats.peak_speed_mps);
+        return std::string(b);
+      });
 }

@@ -3,7 +3,9 @@
 // strut length [m]) and the mechanics of the 6-UPS hexapod (mechanics.hpp, GEOMETRY.md) on one
 // bus, in lockstep (the plant is the time master and SYNC producer) or in real time (the firmware
 // is the SYNC producer). The cycle, the lockstep waiting, the time base and the end of the run are
-// those of plant_sim/arm2_plant (see arm2_plant.hpp there, the same structure):
+// those of every plant process (plant_sim/process, plant_process/cycle_loop.hpp), with the
+// heartbeats paced to one per cycle, the end of a lockstep run when the firmware leaves the bus,
+// and the integration ahead in real time:
 //
 // Cycle k (both modes), at time t_k:
 //   1. the mechanics have been integrated up to t_k with the forces latched at t_k-1;
@@ -33,40 +35,32 @@
 #include "hal/log.hpp"
 #include "hal_linux/bus_factory.hpp"
 #include "hexapod_plant/mechanics.hpp"
+#include "plant_process/cycle_loop.hpp"
 
 namespace hexapod_plant {
 
-struct Config {
-  bool lockstep = true;
-  double duration_s = 5.0;
-  std::uint64_t seed = 0;
-  bool progress = false;
+/// The cycle's settings (plant_process::LoopConfig) and the hexapod's.
+struct Config : plant_process::LoopConfig {
+  Config() {
+    dt = 2.5e-5;
+    period_s = 5e-4;
+    command_deadline_s = 4e-4;
+    fd_feedback = true;
+    heartbeat_pacing = true;
+    end_on_departure = true;
+    integrate_ahead = true;
+  }
 
   Params model{};
   Vec6 x0 = (Vec6() << 0.0, 0.0, 0.45, 0.0, 0.0, 0.0).finished();  ///< initial pose, at rest
-  double dt = 2.5e-5;                                              ///< largest integration step [s]
-  double period_s = 5e-4;                                          ///< control period T [s]
-  double command_deadline_s = 4e-4;
-  double lockstep_guard_s = 2.0;
-  double boot_guard_s = 10.0;
 
   double effort_limit = 300.0;          ///< N
   double force_time_constant_s = 1e-4;  ///< s (0: ideal)
   double position_noise_m = 5e-6;       ///< std of the Hall-sensor noise [m]
   double position_resolution_m = 1e-6;  ///< quantisation step [m] (0: none)
-  std::uint32_t watchdog_cycles = 10;
-  std::uint32_t quick_stop_cycles = 10;
-  bool fd_feedback = true;
-  std::int64_t heartbeat_period_ns = 100'000'000;
 };
 
-struct Stats {
-  std::string status = "ok";
-  std::uint64_t cycles = 0;
-  std::uint64_t watchdog_faults = 0;
-  std::uint64_t emcy_sent = 0;
-  std::uint64_t commands_rejected = 0;
-  std::uint64_t missed_command_cycles = 0;
+struct Stats : plant_process::Stats {
   std::uint64_t effort_limited_cycles = 0;  ///< drive-cycles with the force limit active
   double energy_final_j = 0.0;
   double peak_force_n = 0.0;    ///< largest |force| applied by a drive
