@@ -2,6 +2,9 @@
 
 #include <cmath>
 
+// The float instantiation must compute in float: no silent promotion to double.
+#pragma GCC diagnostic error "-Wdouble-promotion"
+
 namespace trajectory {
 
 namespace {
@@ -29,27 +32,36 @@ Eigen::Matrix2d rotation(double beta_rad) {
   return r;
 }
 
-ContourReference::ContourReference() : ContourReference(section5_circle()) {}
+template <class S>
+ContourReferenceT<S>::ContourReferenceT() : ContourReferenceT(section5_circle()) {}
 
-ContourReference::ContourReference(const ContourSpec& spec) : spec_(spec) {
+template <class S>
+ContourReferenceT<S>::ContourReferenceT(const ContourSpec& spec) : spec_(spec) {
   const Eigen::Matrix2d r = rotation(spec_.beta_rad);
-  // seed 000 Appendix: T_beta kappa, and its inverse kappa^-1 T_beta^T.
-  shape_.col(0) = r.col(0) * spec_.kappa_x_m;
-  shape_.col(1) = r.col(1) * spec_.kappa_y_m;
-  shape_inverse_.row(0) = r.col(0).transpose() / spec_.kappa_x_m;
-  shape_inverse_.row(1) = r.col(1).transpose() / spec_.kappa_y_m;
-  center_ << spec_.center_x_m, spec_.center_y_m;
-  omega_ = kTwoPi * spec_.frequency_hz;
+  // seed 000 Appendix: T_beta kappa, and its inverse kappa^-1 T_beta^T (formed in double).
+  Eigen::Matrix2d shape;
+  Eigen::Matrix2d shape_inverse;
+  shape.col(0) = r.col(0) * spec_.kappa_x_m;
+  shape.col(1) = r.col(1) * spec_.kappa_y_m;
+  shape_inverse.row(0) = r.col(0).transpose() / spec_.kappa_x_m;
+  shape_inverse.row(1) = r.col(1).transpose() / spec_.kappa_y_m;
+  shape_ = shape.cast<S>();
+  shape_inverse_ = shape_inverse.cast<S>();
+  center_ << static_cast<S>(spec_.center_x_m), static_cast<S>(spec_.center_y_m);
+  omega_ = static_cast<S>(kTwoPi * spec_.frequency_hz);
+  phase_ = static_cast<S>(spec_.phase_rad);
 }
 
 // seed 000 eq. (4) and its first two time derivatives.
-ContourSample ContourReference::sample(double t) const {
-  // theta = 2 pi f t + theta_0, with the whole turns taken out first (keeps sin/cos accurate).
+template <class S>
+ContourSampleT<S> ContourReferenceT<S>::sample(double t) const {
+  // theta = 2 pi f t + theta_0, with the whole turns taken out first (in double: keeps sin/cos
+  // accurate, and the phase of a long run).
   const double turns = spec_.frequency_hz * t;
-  const double theta = kTwoPi * (turns - std::floor(turns)) + spec_.phase_rad;
-  const double s = std::sin(theta);
-  const double c = std::cos(theta);
-  ContourSample out;
+  const S theta = static_cast<S>(kTwoPi) * static_cast<S>(turns - std::floor(turns)) + phase_;
+  const S s = std::sin(theta);
+  const S c = std::cos(theta);
+  ContourSampleT<S> out;
   out.theta = theta;
   out.p_bar << s, c;
   out.pd_bar << omega_ * c, -omega_ * s;
@@ -60,24 +72,31 @@ ContourSample ContourReference::sample(double t) const {
   // Inclination of eq. (7): gamma = -theta (see the header for the derivation).
   out.gamma = -theta;
   out.gamma_d = -omega_;
-  out.gamma_dd = 0.0;
+  out.gamma_dd = S(0);
   out.feed_rate_mps = out.pd.norm();
   return out;
 }
 
-Eigen::Vector2d ContourReference::to_vcs(const Eigen::Vector2d& p) const {
+template <class S>
+typename ContourReferenceT<S>::Vec2 ContourReferenceT<S>::to_vcs(const Vec2& p) const {
   return shape_inverse_ * (p - center_);
 }
 
-Eigen::Vector2d ContourReference::from_vcs(const Eigen::Vector2d& p_bar) const {
+template <class S>
+typename ContourReferenceT<S>::Vec2 ContourReferenceT<S>::from_vcs(const Vec2& p_bar) const {
   return shape_ * p_bar + center_;
 }
 
-double ContourReference::distance_to_contour(const Eigen::Vector2d& p) const {
+template <class S>
+double ContourReferenceT<S>::distance_to_contour(const Vec2& p) const {
   // Into the ellipse's own frame: u along the kappa_x axis, v along the kappa_y axis.
-  const Eigen::Vector2d d = rotation(spec_.beta_rad).transpose() * (p - center_);
+  const Eigen::Vector2d c(spec_.center_x_m, spec_.center_y_m);
+  const Eigen::Vector2d d = rotation(spec_.beta_rad).transpose() * (p.template cast<double>() - c);
   return contour_distance(spec_.kappa_x_m, spec_.kappa_y_m, d[0], d[1]);
 }
+
+template class ContourReferenceT<double>;
+template class ContourReferenceT<float>;
 
 double contour_distance(double a, double b, double u, double v) {
   // First quadrant with the major semi-axis e0 on the first coordinate (the ellipse is

@@ -12,6 +12,11 @@
 // Telemetry: control::contour_telemetry, the same columns as the contour laws (eps_n, eps_t and
 // the contour index of the actual position are computed for the record only; xi_hat, z1, z2,
 // w, tau_eps are 0).
+//
+// Scalar type (issue 8): ComputedTorqueControllerT<S> computes the law in S (double or float);
+// ComputedTorqueController and ComputedTorqueStep are the double instantiation. Model and
+// parameters in double (rounded to S once), ControlInput/ControlOutput and telemetry in double,
+// converted at entry and exit. Both instantiations are compiled in computed_torque_controller.cpp.
 #pragma once
 
 #include <array>
@@ -30,34 +35,40 @@
 
 namespace control {
 
-struct ComputedTorqueStep {
-  trajectory::ContourSample ref{};
-  trajectory::Arm2JointReference joint_ref{};
-  Eigen::Vector2d p_a = Eigen::Vector2d::Zero();
-  vcs::TransformedError err{};  ///< for the record
-  vcs::NormalIndex ni{};        ///< for the record
-  Eigen::Vector2d effort = Eigen::Vector2d::Zero();
+template <class S>
+struct ComputedTorqueStepT {
+  trajectory::ContourSampleT<S> ref{};
+  trajectory::Arm2JointReferenceT<S> joint_ref{};
+  trajectory::Vec2T<S> p_a = trajectory::Vec2T<S>::Zero();
+  vcs::TransformedErrorT<S> err{};  ///< for the record
+  vcs::NormalIndexT<S> ni{};        ///< for the record
+  trajectory::Vec2T<S> effort = trajectory::Vec2T<S>::Zero();
   bool effort_limited = false;
 };
+using ComputedTorqueStep = ComputedTorqueStepT<double>;
 
-class ComputedTorqueController final : public runtime::ControlLaw {
+template <class S>
+class ComputedTorqueControllerT final : public runtime::ControlLaw {
  public:
-  explicit ComputedTorqueController(const models::Arm2Model& model,
-                                    const ComputedTorqueParams& params = {});
+  using Scalar = S;
+  using Vec2 = trajectory::Vec2T<S>;
+  using Mat2 = trajectory::Mat2T<S>;
+
+  explicit ComputedTorqueControllerT(const models::Arm2Model& model,
+                                     const ComputedTorqueParams& params = {});
 
   /// Zero the error integral; the elbow from q0 when params.elbow = 0.
-  void reset(const Eigen::Vector2d& q0);
-  /// The law alone (see VcsContourController::step).
-  const ComputedTorqueStep& step(double t, double dt, const Eigen::Vector2d& q,
-                                 const Eigen::Vector2d& qd);
+  void reset(const Vec2& q0);
+  /// The law alone (see VcsContourControllerT::step).
+  const ComputedTorqueStepT<S>& step(double t, S dt, const Vec2& q, const Vec2& qd);
 
-  [[nodiscard]] const Eigen::Vector2d& error_integral() const { return e_int_; }
+  [[nodiscard]] const Vec2& error_integral() const { return e_int_; }
   [[nodiscard]] int elbow() const { return elbow_; }
   [[nodiscard]] std::uint64_t effort_limited_cycles() const { return effort_limited_cycles_; }
   [[nodiscard]] std::uint64_t jacobian_clamped_cycles() const { return jacobian_clamped_cycles_; }
   [[nodiscard]] const ComputedTorqueParams& params() const { return params_; }
-  [[nodiscard]] const trajectory::ContourReference& contour() const { return contour_; }
-  [[nodiscard]] const ComputedTorqueStep& last_step() const { return step_; }
+  [[nodiscard]] const trajectory::ContourReferenceT<S>& contour() const { return contour_; }
+  [[nodiscard]] const ComputedTorqueStepT<S>& last_step() const { return step_; }
 
   // runtime::ControlLaw
   [[nodiscard]] std::size_t axis_count() const override { return 2; }
@@ -69,22 +80,39 @@ class ComputedTorqueController final : public runtime::ControlLaw {
   void update(const runtime::ControlInput& in, runtime::ControlOutput& out) override;
 
  private:
-  void passive_step(double t, const Eigen::Vector2d& q);
+  /// The parameters the step uses, rounded to S once.
+  struct Constants {
+    S kp;
+    S kv;
+    S ki;
+    S effort_limit_nm;
+    S min_jacobian_det_m2;
+    S vcs_radius;
+    S eps_t_limit_ratio;
+  };
+
+  void passive_step(double t, const Vec2& q);
   void fill_telemetry();
 
-  models::Arm2Model model_;
-  models::Arm2Data data_;
+  models::Arm2ModelT<S> model_;
+  models::Arm2DataT<S> data_;
   ComputedTorqueParams params_;
-  trajectory::ContourReference contour_;
-  trajectory::Arm2Lengths lengths_;
-  ComputedTorqueStep step_{};
+  Constants k_;
+  trajectory::ContourReferenceT<S> contour_;
+  trajectory::Arm2LengthsT<S> lengths_;
+  ComputedTorqueStepT<S> step_{};
   std::array<double, contour_telemetry::kCount> telemetry_{};
-  Eigen::Vector2d e_int_ = Eigen::Vector2d::Zero();
+  Vec2 e_int_ = Vec2::Zero();
   int elbow_ = 1;
   std::uint64_t ci_saturated_cycles_ = 0;
   std::uint64_t effort_limited_cycles_ = 0;
   std::uint64_t jacobian_clamped_cycles_ = 0;
   bool started_ = false;
 };
+
+extern template class ComputedTorqueControllerT<double>;
+extern template class ComputedTorqueControllerT<float>;
+
+using ComputedTorqueController = ComputedTorqueControllerT<double>;
 
 }  // namespace control

@@ -38,6 +38,15 @@
 // Telemetry: control::contour_telemetry (desired and actual end-effector position, eps_n, eps_t,
 // eps_Ind, xi_hat, z2, z1, w, tau_eps, q_ref of (39), the clamp flags and the count of cycles
 // with |eps_t| clamped in (14)).
+//
+// Scalar type (issue 8): VcsContourControllerT<S>, ContourIndexControllerT<S> and
+// TnNormalControllerT<S> compute the law in S (double, or float for an MCU with a
+// single-precision FPU); ContourIndexController, TnNormalController, VcsContourController and
+// VcsLawStep are the double instantiation, unchanged. The boundary stays double: the model and
+// VcsLawParams are given in double and rounded to S once, the executive's ControlInput and
+// ControlOutput (and the telemetry) are double and converted at entry and exit, and the time t
+// stays double (see trajectory::ContourReferenceT::sample). Both instantiations are compiled in
+// contour_index_controller.cpp.
 #pragma once
 
 #include <array>
@@ -62,46 +71,53 @@ enum class NormalVariable {
 };
 
 /// Everything one step of the VCS law computed.
-struct VcsLawStep {
-  trajectory::ContourSample ref{};
-  Eigen::Vector2d p_a = Eigen::Vector2d::Zero();   ///< [m]
-  Eigen::Vector2d pd_a = Eigen::Vector2d::Zero();  ///< [m/s]
-  vcs::TransformedError err{};
-  vcs::NormalIndex ni{};
-  double eta1 = 0.0;       ///< [1/s^2]
-  double eta2 = 0.0;       ///< [1/s^2]
-  double w = 0.0;          ///< integral state used in this step [s]
-  double z1 = 0.0;         ///< [-]
-  double z2 = 0.0;         ///< [1/s]
-  double phi2 = 0.0;       ///< [1/s]
-  double phi2_dot = 0.0;   ///< [1/s^2]
-  double xi_hat = 0.0;     ///< switching gain used in this step [1/s^2]
-  double rho = 0.0;        ///< boundary layer used in this step, rho_eff [1/s]
-  double tau_eps_n = 0.0;  ///< [1/s^2]
-  double tau_eps_t = 0.0;  ///< [1/s^2]
-  Eigen::Vector2d effort = Eigen::Vector2d::Zero();  ///< [N*m]
-  Eigen::Vector2d q_ref = Eigen::Vector2d::Zero();   ///< (39) of P_d [rad]
+template <class S>
+struct VcsLawStepT {
+  trajectory::ContourSampleT<S> ref{};
+  trajectory::Vec2T<S> p_a = trajectory::Vec2T<S>::Zero();   ///< [m]
+  trajectory::Vec2T<S> pd_a = trajectory::Vec2T<S>::Zero();  ///< [m/s]
+  vcs::TransformedErrorT<S> err{};
+  vcs::NormalIndexT<S> ni{};
+  S eta1 = S(0);       ///< [1/s^2]
+  S eta2 = S(0);       ///< [1/s^2]
+  S w = S(0);          ///< integral state used in this step [s]
+  S z1 = S(0);         ///< [-]
+  S z2 = S(0);         ///< [1/s]
+  S phi2 = S(0);       ///< [1/s]
+  S phi2_dot = S(0);   ///< [1/s^2]
+  S xi_hat = S(0);     ///< switching gain used in this step [1/s^2]
+  S rho = S(0);        ///< boundary layer used in this step, rho_eff [1/s]
+  S tau_eps_n = S(0);  ///< [1/s^2]
+  S tau_eps_t = S(0);  ///< [1/s^2]
+  trajectory::Vec2T<S> effort = trajectory::Vec2T<S>::Zero();  ///< [N*m]
+  trajectory::Vec2T<S> q_ref = trajectory::Vec2T<S>::Zero();   ///< (39) of P_d [rad]
   bool effort_limited = false;
   bool jacobian_clamped = false;
 };
+using VcsLawStep = VcsLawStepT<double>;
 
-class VcsContourController : public runtime::ControlLaw {
+template <class S>
+class VcsContourControllerT : public runtime::ControlLaw {
  public:
+  using Scalar = S;
+  using Vec2 = trajectory::Vec2T<S>;
+  using Mat2 = trajectory::Mat2T<S>;
+
   /// Zero w, xi_hat = xi_hat0, zero counters; the elbow for q_ref from q0 when params.elbow = 0.
-  void reset(const Eigen::Vector2d& q0);
+  void reset(const Vec2& q0);
   /// The law alone: one step at time t [s] with period dt [s] for the integrals (dt <= 0: no
   /// integration). Returns the step (efforts in .effort).
-  const VcsLawStep& step(double t, double dt, const Eigen::Vector2d& q, const Eigen::Vector2d& qd);
+  const VcsLawStepT<S>& step(double t, S dt, const Vec2& q, const Vec2& qd);
 
-  [[nodiscard]] double xi_hat() const { return xi_hat_; }
-  [[nodiscard]] double w() const { return w_; }
+  [[nodiscard]] S xi_hat() const { return xi_hat_; }
+  [[nodiscard]] S w() const { return w_; }
   [[nodiscard]] std::uint64_t ci_saturated_cycles() const { return ci_saturated_cycles_; }
   [[nodiscard]] std::uint64_t effort_limited_cycles() const { return effort_limited_cycles_; }
   [[nodiscard]] std::uint64_t jacobian_clamped_cycles() const { return jacobian_clamped_cycles_; }
   [[nodiscard]] NormalVariable normal_variable() const { return variable_; }
   [[nodiscard]] const VcsLawParams& params() const { return params_; }
-  [[nodiscard]] const trajectory::ContourReference& contour() const { return contour_; }
-  [[nodiscard]] const VcsLawStep& last_step() const { return step_; }
+  [[nodiscard]] const trajectory::ContourReferenceT<S>& contour() const { return contour_; }
+  [[nodiscard]] const VcsLawStepT<S>& last_step() const { return step_; }
 
   // runtime::ControlLaw
   [[nodiscard]] std::size_t axis_count() const override { return 2; }
@@ -113,23 +129,42 @@ class VcsContourController : public runtime::ControlLaw {
   void update(const runtime::ControlInput& in, runtime::ControlOutput& out) override;
 
  protected:
-  VcsContourController(const models::Arm2Model& model, const VcsLawParams& params,
-                       NormalVariable variable);
+  VcsContourControllerT(const models::Arm2Model& model, const VcsLawParams& params,
+                        NormalVariable variable);
 
  private:
-  void passive_step(double t, const Eigen::Vector2d& q, const Eigen::Vector2d& qd);
+  /// The parameters the step uses, rounded to S once.
+  struct Constants {
+    S vcs_radius;
+    S eps_t_limit_ratio;
+    S k1;
+    S k2;
+    S k3;
+    S kvt;
+    S kpt;
+    S xi_hat0;
+    S psi;
+    S rho;
+    S layer_periods;
+    S xi_max;
+    S effort_limit_nm;
+    S min_jacobian_det_m2;
+  };
+
+  void passive_step(double t, const Vec2& q, const Vec2& qd);
   void fill_telemetry();
 
-  models::Arm2Model model_;
-  models::Arm2Data data_;
+  models::Arm2ModelT<S> model_;
+  models::Arm2DataT<S> data_;
   VcsLawParams params_;
+  Constants k_;
   NormalVariable variable_;
-  trajectory::ContourReference contour_;
-  trajectory::Arm2Lengths lengths_;
-  VcsLawStep step_{};
+  trajectory::ContourReferenceT<S> contour_;
+  trajectory::Arm2LengthsT<S> lengths_;
+  VcsLawStepT<S> step_{};
   std::array<double, contour_telemetry::kCount> telemetry_{};
-  double w_ = 0.0;
-  double xi_hat_ = 0.0;
+  S w_ = S(0);
+  S xi_hat_ = S(0);
   int elbow_ = 1;
   std::uint64_t ci_saturated_cycles_ = 0;
   std::uint64_t effort_limited_cycles_ = 0;
@@ -138,17 +173,30 @@ class VcsContourController : public runtime::ControlLaw {
 };
 
 /// The proposed law: regulates the contour index (14).
-class ContourIndexController final : public VcsContourController {
+template <class S>
+class ContourIndexControllerT final : public VcsContourControllerT<S> {
  public:
-  explicit ContourIndexController(const models::Arm2Model& model, const VcsLawParams& params = {})
-      : VcsContourController(model, params, NormalVariable::kContourIndex) {}
+  explicit ContourIndexControllerT(const models::Arm2Model& model, const VcsLawParams& params = {})
+      : VcsContourControllerT<S>(model, params, NormalVariable::kContourIndex) {}
 };
 
 /// The T-N baseline: the same law regulating eps_n instead of the contour index.
-class TnNormalController final : public VcsContourController {
+template <class S>
+class TnNormalControllerT final : public VcsContourControllerT<S> {
  public:
-  explicit TnNormalController(const models::Arm2Model& model, const VcsLawParams& params = {})
-      : VcsContourController(model, params, NormalVariable::kNormalError) {}
+  explicit TnNormalControllerT(const models::Arm2Model& model, const VcsLawParams& params = {})
+      : VcsContourControllerT<S>(model, params, NormalVariable::kNormalError) {}
 };
+
+extern template class VcsContourControllerT<double>;
+extern template class VcsContourControllerT<float>;
+extern template class ContourIndexControllerT<double>;
+extern template class ContourIndexControllerT<float>;
+extern template class TnNormalControllerT<double>;
+extern template class TnNormalControllerT<float>;
+
+using VcsContourController = VcsContourControllerT<double>;
+using ContourIndexController = ContourIndexControllerT<double>;
+using TnNormalController = TnNormalControllerT<double>;
 
 }  // namespace control

@@ -31,7 +31,13 @@
 // the limit delta_n is constant, so c = 0, the curvature term vanishes (eta1 keeps only the eps_n''
 // terms, eta2 = eta3 = 0) and the law regulates eps_n - delta_n(limit) like the T-N law until the
 // tangential error is back inside. `saturated` reports it (the controllers count those cycles).
+//
+// Scalar type (issue 8): everything here is templated on the scalar S (double, or float);
+// TransformedError and NormalIndex are the double instantiation, and S is deduced from the first
+// argument alone. Both instantiations are compiled in vcs_error.cpp.
 #pragma once
+
+#include <type_traits>
 
 #include <Eigen/Core>
 
@@ -39,50 +45,68 @@
 
 namespace control::vcs {
 
+template <class S>
+using Vec2T = trajectory::Vec2T<S>;
+template <class S>
+using Mat2T = trajectory::Mat2T<S>;
+
 /// T(gamma), seed 000 eq. (7).
-[[nodiscard]] Eigen::Matrix2d projection(double gamma);
+template <class S>
+[[nodiscard]] Mat2T<S> projection(S gamma);
 /// dT/dt for gamma_dot.
-[[nodiscard]] Eigen::Matrix2d projection_rate(double gamma, double gamma_d);
+template <class S>
+[[nodiscard]] Mat2T<S> projection_rate(S gamma, std::type_identity_t<S> gamma_d);
 
 /// The transformed error and its rate.
-struct TransformedError {
-  double eps_n = 0.0;   ///< normal tracking error, VCS [-]
-  double eps_t = 0.0;   ///< tangential tracking error, VCS [-]
-  double deps_n = 0.0;  ///< [1/s]
-  double deps_t = 0.0;  ///< [1/s]
+template <class S>
+struct TransformedErrorT {
+  S eps_n = S(0);   ///< normal tracking error, VCS [-]
+  S eps_t = S(0);   ///< tangential tracking error, VCS [-]
+  S deps_n = S(0);  ///< [1/s]
+  S deps_t = S(0);  ///< [1/s]
 };
+using TransformedError = TransformedErrorT<double>;
 
 /// seed 000 eq. (6)-(8) for the actual position p_a [m] and velocity pd_a [m/s].
-[[nodiscard]] TransformedError transform_error(const trajectory::ContourReference& contour,
-                                               const trajectory::ContourSample& s,
-                                               const Eigen::Vector2d& p_a,
-                                               const Eigen::Vector2d& pd_a);
+template <class S>
+[[nodiscard]] TransformedErrorT<S> transform_error(const trajectory::ContourReferenceT<S>& contour,
+                                                   const trajectory::ContourSampleT<S>& s,
+                                                   const trajectory::Vec2Arg<S>& p_a,
+                                                   const trajectory::Vec2Arg<S>& pd_a);
 
 /// The regulated normal variable (the contour index, or eps_n for the T-N law) and the
 /// coefficients of its dynamics.
-struct NormalIndex {
-  double value = 0.0;      ///< eps_Ind (14) (or eps_n) [-]
-  double rate = 0.0;       ///< d/dt [1/s]
-  double delta_n = 0.0;    ///< over-cut correction of (14) [-]
-  double sigma = 0.0;      ///< R^2 - eps_t^2 with eps_t clamped [-] (0 for the T-N law)
-  double coupling = 0.0;   ///< d value / d eps_t = -eps_t sigma^-1/2 (0 when saturated, T-N)
+template <class S>
+struct NormalIndexT {
+  S value = S(0);          ///< eps_Ind (14) (or eps_n) [-]
+  S rate = S(0);           ///< d/dt [1/s]
+  S delta_n = S(0);        ///< over-cut correction of (14) [-]
+  S sigma = S(0);          ///< R^2 - eps_t^2 with eps_t clamped [-] (0 for the T-N law)
+  S coupling = S(0);       ///< d value / d eps_t = -eps_t sigma^-1/2 (0 when saturated, T-N)
   bool curved = false;     ///< the delta_n terms of (15) are active (CI and not saturated)
   bool saturated = false;  ///< |eps_t| > limit_ratio R: eps_t was clamped in (14)
 };
+using NormalIndex = NormalIndexT<double>;
 
 /// seed 000 eq. (14) with the clamp described above. radius = R > 0, limit_ratio in (0, 1).
-[[nodiscard]] NormalIndex contour_index(const TransformedError& e, double radius,
-                                        double limit_ratio);
+template <class S>
+[[nodiscard]] NormalIndexT<S> contour_index(const TransformedErrorT<S>& e,
+                                            std::type_identity_t<S> radius,
+                                            std::type_identity_t<S> limit_ratio);
 /// The T-N variable: eps_n itself (delta_n = 0).
-[[nodiscard]] NormalIndex normal_error(const TransformedError& e);
+template <class S>
+[[nodiscard]] NormalIndexT<S> normal_error(const TransformedErrorT<S>& e);
 
 /// eta1 of seed 000 eq. (15) (only its first three terms when !ni.curved).
-[[nodiscard]] double eta1(const TransformedError& e, const NormalIndex& ni, double gamma_d,
-                          double gamma_dd);
+template <class S>
+[[nodiscard]] S eta1(const TransformedErrorT<S>& e, const NormalIndexT<S>& ni,
+                     std::type_identity_t<S> gamma_d, std::type_identity_t<S> gamma_dd);
 /// eta2 = -eps_t u_t sigma^-1/2 = coupling * tau_eps_t (0 when !ni.curved).
-[[nodiscard]] double eta2(const NormalIndex& ni, double tau_eps_t);
+template <class S>
+[[nodiscard]] S eta2(const NormalIndexT<S>& ni, std::type_identity_t<S> tau_eps_t);
 
 /// sat(z, rho) of seed 000 eq. (34): sgn(z) outside the layer |z| <= rho, z / rho inside.
-[[nodiscard]] double sat(double z, double rho);
+template <class S>
+[[nodiscard]] S sat(S z, std::type_identity_t<S> rho);
 
 }  // namespace control::vcs

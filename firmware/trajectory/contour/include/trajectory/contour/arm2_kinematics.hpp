@@ -12,6 +12,11 @@
 // seed 000 eq. (39), with atan2 in place of the printed tan^-1(y/x) (the quadrant matters):
 //   q2 = elbow * acos((x^2 + y^2 - l1^2 - l2^2) / (2 l1 l2)),  elbow = +1 or -1 (the "+-")
 //   q1 = atan2(y, x) - atan2(l2 sin q2, l1 + l2 cos q2)
+//
+// Scalar type (issue 8): the functions and results are templated on the scalar S (double, or
+// float); Arm2Lengths, Arm2IkResult, Arm2JointReference are the double instantiation. S is
+// deduced from the lengths (or the Jacobian) alone. Both instantiations are compiled in
+// arm2_kinematics.cpp.
 #pragma once
 
 #include <Eigen/Core>
@@ -20,45 +25,58 @@
 
 namespace trajectory {
 
-struct Arm2Lengths {
-  double l1 = 0.25;  ///< [m]
-  double l2 = 0.21;  ///< [m]
+template <class S>
+struct Arm2LengthsT {
+  S l1 = S(0.25);  ///< [m]
+  S l2 = S(0.21);  ///< [m]
 };
+using Arm2Lengths = Arm2LengthsT<double>;
 
-[[nodiscard]] Eigen::Vector2d arm2_position(const Arm2Lengths& l, const Eigen::Vector2d& q);
-[[nodiscard]] Eigen::Matrix2d arm2_jacobian(const Arm2Lengths& l, const Eigen::Vector2d& q);
+template <class S>
+[[nodiscard]] Vec2T<S> arm2_position(const Arm2LengthsT<S>& l, const Vec2Arg<S>& q);
+template <class S>
+[[nodiscard]] Mat2T<S> arm2_jacobian(const Arm2LengthsT<S>& l, const Vec2Arg<S>& q);
 /// J_dot(q, qd) qd [m/s^2].
-[[nodiscard]] Eigen::Vector2d arm2_jacobian_dot_qd(const Arm2Lengths& l, const Eigen::Vector2d& q,
-                                                   const Eigen::Vector2d& qd);
+template <class S>
+[[nodiscard]] Vec2T<S> arm2_jacobian_dot_qd(const Arm2LengthsT<S>& l, const Vec2Arg<S>& q,
+                                            const Vec2Arg<S>& qd);
 
 /// J^-1 in closed form, adj(J) / det J. When |det J| < min_det [m^2] the determinant is replaced
 /// by +-min_det (bounded result near the stretched and folded singularities q2 = 0, pi) and
 /// *clamped (when given) is set.
-[[nodiscard]] Eigen::Matrix2d arm2_jacobian_inverse(const Eigen::Matrix2d& j, double min_det,
-                                                    bool* clamped = nullptr);
+template <class S>
+[[nodiscard]] Mat2T<S> arm2_jacobian_inverse(const Mat2T<S>& j, std::type_identity_t<S> min_det,
+                                             bool* clamped = nullptr);
 
-struct Arm2IkResult {
-  Eigen::Vector2d q = Eigen::Vector2d::Zero();  ///< [rad]
+template <class S>
+struct Arm2IkResultT {
+  Vec2T<S> q = Vec2T<S>::Zero();  ///< [rad]
   /// False when the point is out of reach (|cos q2| > 1): q is then the nearest stretched or
   /// folded pose in the point's direction (the cosine clamped to +-1).
   bool reachable = true;
 };
+using Arm2IkResult = Arm2IkResultT<double>;
 
 /// seed 000 eq. (39). elbow >= 0 selects q2 >= 0, elbow < 0 selects q2 <= 0.
-[[nodiscard]] Arm2IkResult arm2_inverse_kinematics(const Arm2Lengths& l, const Eigen::Vector2d& p,
-                                                   int elbow);
+template <class S>
+[[nodiscard]] Arm2IkResultT<S> arm2_inverse_kinematics(const Arm2LengthsT<S>& l,
+                                                       const Vec2Arg<S>& p, int elbow);
 
-struct Arm2JointReference {
-  Eigen::Vector2d q = Eigen::Vector2d::Zero();    ///< (39) of P_d [rad]
-  Eigen::Vector2d qd = Eigen::Vector2d::Zero();   ///< J^-1 dP_d/dt [rad/s]
-  Eigen::Vector2d qdd = Eigen::Vector2d::Zero();  ///< J^-1 (d2P_d/dt2 - J_dot qd) [rad/s^2]
+template <class S>
+struct Arm2JointReferenceT {
+  Vec2T<S> q = Vec2T<S>::Zero();    ///< (39) of P_d [rad]
+  Vec2T<S> qd = Vec2T<S>::Zero();   ///< J^-1 dP_d/dt [rad/s]
+  Vec2T<S> qdd = Vec2T<S>::Zero();  ///< J^-1 (d2P_d/dt2 - J_dot qd) [rad/s^2]
   bool reachable = true;
   bool singular = false;  ///< |det J| fell below min_det
 };
+using Arm2JointReference = Arm2JointReferenceT<double>;
 
 /// The joint reference that puts the end effector on the contour sample (positions from (39),
 /// velocities and accelerations from differentiating P_d = h(q_d) once and twice).
-[[nodiscard]] Arm2JointReference arm2_joint_reference(const Arm2Lengths& l, const ContourSample& s,
-                                                      int elbow, double min_det);
+template <class S>
+[[nodiscard]] Arm2JointReferenceT<S> arm2_joint_reference(const Arm2LengthsT<S>& l,
+                                                          const ContourSampleT<S>& s, int elbow,
+                                                          std::type_identity_t<S> min_det);
 
 }  // namespace trajectory

@@ -22,11 +22,30 @@
 // Feed rate: the work-space speed |dP_d/dt| = 2 pi |f| |T_beta kappa t|, in [m/s].
 //
 // Units: work space in metres; the VCS is dimensionless (work-space lengths divided by kappa).
+//
+// Scalar type (issue 8): ContourReferenceT<S> and ContourSampleT<S> compute in S (double, or
+// float for an MCU with a single-precision FPU); ContourReference and ContourSample are the
+// double instantiation. The spec stays double; the shape matrices are formed in double and
+// rounded to S once. Time stays double: sample(t) takes the whole turns out of f t in double
+// (a float t would lose the phase within hours: its ulp at t = 1 h is 0.24 ms) and rounds only
+// the fraction of a turn to S. distance_to_contour() is a metric (tests, records), not part of a
+// law's step: it computes in double for every S. Both instantiations are compiled in
+// contour_reference.cpp.
 #pragma once
+
+#include <type_traits>
 
 #include <Eigen/Core>
 
 namespace trajectory {
+
+template <class S>
+using Vec2T = Eigen::Matrix<S, 2, 1>;
+template <class S>
+using Mat2T = Eigen::Matrix<S, 2, 2>;
+/// A vector argument from which S is not deduced (it converts, e.g. from a braced list).
+template <class S>
+using Vec2Arg = std::type_identity_t<Vec2T<S>>;
 
 /// Contour shape and speed (seed 000 eq. (4) and Section 5).
 struct ContourSpec {
@@ -45,56 +64,69 @@ struct ContourSpec {
 [[nodiscard]] ContourSpec section5_ellipse();
 
 /// The desired point and its inclination at one instant.
-struct ContourSample {
-  Eigen::Vector2d p = Eigen::Vector2d::Zero();        ///< P_d [m]
-  Eigen::Vector2d pd = Eigen::Vector2d::Zero();       ///< dP_d/dt [m/s]
-  Eigen::Vector2d pdd = Eigen::Vector2d::Zero();      ///< d2P_d/dt2 [m/s^2]
-  Eigen::Vector2d p_bar = Eigen::Vector2d::Zero();    ///< P_bar_d (VCS) [-]
-  Eigen::Vector2d pd_bar = Eigen::Vector2d::Zero();   ///< dP_bar_d/dt [1/s]
-  Eigen::Vector2d pdd_bar = Eigen::Vector2d::Zero();  ///< d2P_bar_d/dt2 [1/s^2]
-  double theta = 0.0;                                 ///< VCS angle [rad]
-  double gamma = 0.0;                                 ///< inclination of eq. (7) [rad]
-  double gamma_d = 0.0;                               ///< [rad/s]
-  double gamma_dd = 0.0;                              ///< [rad/s^2]
-  double feed_rate_mps = 0.0;                         ///< |dP_d/dt| [m/s]
+template <class S>
+struct ContourSampleT {
+  Vec2T<S> p = Vec2T<S>::Zero();        ///< P_d [m]
+  Vec2T<S> pd = Vec2T<S>::Zero();       ///< dP_d/dt [m/s]
+  Vec2T<S> pdd = Vec2T<S>::Zero();      ///< d2P_d/dt2 [m/s^2]
+  Vec2T<S> p_bar = Vec2T<S>::Zero();    ///< P_bar_d (VCS) [-]
+  Vec2T<S> pd_bar = Vec2T<S>::Zero();   ///< dP_bar_d/dt [1/s]
+  Vec2T<S> pdd_bar = Vec2T<S>::Zero();  ///< d2P_bar_d/dt2 [1/s^2]
+  S theta = S(0);                       ///< VCS angle [rad]
+  S gamma = S(0);                       ///< inclination of eq. (7) [rad]
+  S gamma_d = S(0);                     ///< [rad/s]
+  S gamma_dd = S(0);                    ///< [rad/s^2]
+  S feed_rate_mps = S(0);               ///< |dP_d/dt| [m/s]
 };
+using ContourSample = ContourSampleT<double>;
 
 /// T_beta of seed 000's Appendix: rotation by beta.
 [[nodiscard]] Eigen::Matrix2d rotation(double beta_rad);
 
-class ContourReference {
+template <class S>
+class ContourReferenceT {
  public:
+  using Scalar = S;
+  using Vec2 = Vec2T<S>;
+  using Mat2 = Mat2T<S>;
+
   /// The Section 5 circle.
-  ContourReference();
-  explicit ContourReference(const ContourSpec& spec);
+  ContourReferenceT();
+  explicit ContourReferenceT(const ContourSpec& spec);
 
   /// P_d and its derivatives at time t [s] (seed 000 eq. (4) and its time derivatives).
-  [[nodiscard]] ContourSample sample(double t) const;
+  [[nodiscard]] ContourSampleT<S> sample(double t) const;
 
   /// T_beta kappa [m].
-  [[nodiscard]] const Eigen::Matrix2d& shape() const { return shape_; }
+  [[nodiscard]] const Mat2& shape() const { return shape_; }
   /// (T_beta kappa)^-1 = kappa^-1 T_beta^T [1/m] (closed form, no general inverse).
-  [[nodiscard]] const Eigen::Matrix2d& shape_inverse() const { return shape_inverse_; }
-  [[nodiscard]] Eigen::Vector2d center() const { return center_; }
+  [[nodiscard]] const Mat2& shape_inverse() const { return shape_inverse_; }
+  [[nodiscard]] Vec2 center() const { return center_; }
   /// A work-space point in the VCS: (T_beta kappa)^-1 (P - c_o) (seed 000 eq. (8), with c_o
   /// taken out so that the desired contour is the unit circle).
-  [[nodiscard]] Eigen::Vector2d to_vcs(const Eigen::Vector2d& p) const;
+  [[nodiscard]] Vec2 to_vcs(const Vec2& p) const;
   /// A VCS point back in the work space: T_beta kappa P_bar + c_o.
-  [[nodiscard]] Eigen::Vector2d from_vcs(const Eigen::Vector2d& p_bar) const;
+  [[nodiscard]] Vec2 from_vcs(const Vec2& p_bar) const;
 
   /// The true contour error (seed 000 Section 1.1): the shortest work-space distance [m] from p
-  /// to the whole desired ellipse (exact up to rounding; see contour_distance()).
-  [[nodiscard]] double distance_to_contour(const Eigen::Vector2d& p) const;
+  /// to the whole desired ellipse (exact up to rounding; see contour_distance(); in double).
+  [[nodiscard]] double distance_to_contour(const Vec2& p) const;
 
   [[nodiscard]] const ContourSpec& spec() const { return spec_; }
 
  private:
   ContourSpec spec_{};
-  Eigen::Matrix2d shape_ = Eigen::Matrix2d::Identity();
-  Eigen::Matrix2d shape_inverse_ = Eigen::Matrix2d::Identity();
-  Eigen::Vector2d center_ = Eigen::Vector2d::Zero();
-  double omega_ = 0.0;  ///< 2 pi f [rad/s]
+  Mat2 shape_ = Mat2::Identity();
+  Mat2 shape_inverse_ = Mat2::Identity();
+  Vec2 center_ = Vec2::Zero();
+  S omega_ = S(0);  ///< 2 pi f [rad/s]
+  S phase_ = S(0);  ///< theta_0 [rad]
 };
+
+extern template class ContourReferenceT<double>;
+extern template class ContourReferenceT<float>;
+
+using ContourReference = ContourReferenceT<double>;
 
 /// Shortest distance [m] from the point (u, v), given in the ellipse's own frame (centre at the
 /// origin, semi-axes a along u and b along v, a, b > 0), to the ellipse u^2/a^2 + v^2/b^2 = 1.
