@@ -13,6 +13,9 @@
 // over the interval since the previous sample, actual torque tau(t_k); one ground-truth row
 // (true state at t_k, setpoints latched at t_k, actual torques at t_k, CiA 402 states after the
 // latch). With plant.contact the force sensor's frame goes out after SYNC, before the feedback.
+// A lockstep run on the user-space bus also ends when the firmware leaves it (with the timing
+// model its last NMT stop may not win the bus before it leaves): status ok with both drives
+// disabled, a fault otherwise (LoopConfig::end_on_departure).
 #pragma once
 
 #include <atomic>
@@ -33,6 +36,8 @@ namespace arm2_plant {
 /// The cycle's settings (lockstep, period, deadlines, watchdog, ...: plant_process::LoopConfig)
 /// and the arm's.
 struct Config : plant_process::LoopConfig {
+  Config() { end_on_departure = true; }
+
   plant::Arm2Params arm{};
   Eigen::Vector2d q0{-1.5707963267948966, 0.0};
 

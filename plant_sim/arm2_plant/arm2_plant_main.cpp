@@ -47,7 +47,10 @@
 //     seeded from --seed, so the position noise draws are the same as without it), sent as the
 //     frame of firmware/apps/arm2_impedance/force_sensor_frame.hpp (id 0x1A0) after SYNC and
 //     before the drives' feedback.
-// Heartbeats: every drive produces one every 100 ms on the plant's time base.
+// Heartbeats: every drive produces one every 100 ms on the plant's time base; both fall due in
+// the same cycle. With drive.heartbeat_pacing=1 they are held once cycling and released one per
+// cycle after the commands (plant_process::LoopConfig::heartbeat_pacing), so a heartbeat cycle
+// carries one heartbeat instead of two (a heartbeat then lags its due time by at most a cycle).
 //
 // Exit status: 0 the run ended normally (every drive stopped by NMT, or the duration ran out);
 // 1 a fault (the reason is in the stats and on stderr); 2 bad command line or parameters;
@@ -103,6 +106,8 @@ const hal::ParamSpec kParams[] = {
     {"drive.quick_stop_cycles", "count", 10, 0, 100000, true, "quick stop ramp length"},
     {"drive.fd_feedback", "bool", 0, 0, 1, true,
      "1: one CAN FD feedback frame per drive (0x380+n) instead of two classical ones"},
+    {"drive.heartbeat_pacing", "bool", 0, 0, 1, true,
+     "1: once cycling, the drives' heartbeats one per cycle after the commands (not all at once)"},
     // Links that are not uniform rods (seed 002's arm); 0 keeps the uniform-rod value.
     {"plant.lc1", "m", 0.0, 0.0, 10.0, false,
      "joint 1 to the centre of mass of link 1 (0: l1 / 2, uniform rod)"},
@@ -141,6 +146,7 @@ int main(int argc, char** argv) {
 
   arm2_plant::Config cfg;
   cli.fill(cfg);
+  cfg.heartbeat_pacing = p("drive.heartbeat_pacing") != 0.0;
   cfg.arm =
       plant::Arm2Params::uniform_rods(p("plant.m1"), p("plant.m2"), p("plant.l1"), p("plant.l2"));
   if (p("plant.lc1") > 0.0) cfg.arm.lc1 = p("plant.lc1");

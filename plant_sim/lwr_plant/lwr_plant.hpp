@@ -35,7 +35,10 @@ namespace lwr_plant {
 
 /// The cycle's settings (plant_process::LoopConfig) and the LWR's.
 struct Config : plant_process::LoopConfig {
-  Config() { fd_feedback = true; }
+  Config() {
+    fd_feedback = true;
+    end_on_departure = true;
+  }
 
   ArmParams arm = ArmParams::lwr4();
   Vec7 q0 = Vec7::Zero();

@@ -25,6 +25,9 @@
 //   friction and limit stops, since power-on); hand_energy_abs_J (int |v^T F_hand| dt);
 //   limits (joints past a limit, bit i = joint i+1); drives_enabled (drives in Operation
 //   enabled). Numbers with %.12g; bit-for-bit reproducible in lockstep.
+// Heartbeats: every drive one every 100 ms, all seven due in the same cycle (7 x 65 us at
+// 1 Mbit/s on top of the cycle's traffic); drive.heartbeat_pacing=1 releases them one per cycle
+// after the commands once cycling (plant_process::LoopConfig::heartbeat_pacing).
 // Stats (--stats): the arm2-plant keys plus ft_frames, ft_saturated, hand_saturated_cycles,
 //   limit_cycles, energy_balance_error_J (largest |T + U + U_s - E0 - W_motor - W_hand + W_loss|
 //   over the rows: the integrator's energy error), hand_energy_abs_J, max_hand_force_N.
@@ -86,6 +89,8 @@ const hal::ParamSpec kParams[] = {
     {"drive.quick_stop_cycles", "count", 10, 0, 100000, true, "quick stop ramp length"},
     {"drive.fd_feedback", "bool", 1, 0, 1, true,
      "1: one CAN FD feedback frame per drive (0x380+n) instead of two classical ones"},
+    {"drive.heartbeat_pacing", "bool", 0, 0, 1, true,
+     "1: once cycling, the drives' heartbeats one per cycle after the commands (not all at once)"},
     {"ft.noise_force", "N", 0.05, 0.0, 100.0, false, "F/T sensor noise std per force component"},
     {"ft.noise_torque", "N*m", 0.002, 0.0, 10.0, false,
      "F/T sensor noise std per torque component"},
@@ -129,6 +134,7 @@ int main(int argc, char** argv) {
 
   lwr_plant::Config cfg;
   cli.fill(cfg);
+  cfg.heartbeat_pacing = p("drive.heartbeat_pacing") != 0.0;
   const auto task = static_cast<int>(p("plant.task"));
   cfg.arm.tool = Eigen::Vector3d(p("plant.tool_x"), p("plant.tool_y"), p("plant.tool_z"));
   cfg.arm.tool_mass = p("plant.tool_mass");
