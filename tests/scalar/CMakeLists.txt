@@ -1,0 +1,18 @@
+# Scalar type of the control laws (issue 8): the double and the float instantiation of each law
+# side by side in closed loop against the tests' simulated plants, with a derived error bound;
+# no heap use in the float path; Google Benchmark of the float and the double step.
+mc_add_gtest(NAME scalar_side_by_side_test
+  SOURCES side_by_side_test.cpp
+  LIBS fw_contour_control fw_control mc_test_alloc_hooks
+  LABELS unit control)
+
+find_package(benchmark REQUIRED)
+add_executable(bench_scalar bench_scalar.cpp)
+target_link_libraries(bench_scalar PRIVATE fw_contour_control fw_control benchmark::benchmark
+                      mc_warnings)
+add_test(NAME bench.scalar
+  COMMAND bench_scalar --benchmark_min_time=0.05 --benchmark_repetitions=5
+          --benchmark_report_aggregates_only=true
+          --benchmark_out=${CMAKE_CURRENT_BINARY_DIR}/bench_scalar.json
+          --benchmark_out_format=json)
+set_tests_properties(bench.scalar PROPERTIES LABELS bench TIMEOUT 300)
