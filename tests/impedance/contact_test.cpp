@@ -3,9 +3,11 @@
 // F_d / K of those surfaces (two independent codes agreeing), and the force-sensor frame.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "contact_surface.hpp"
+#include "control/impedance/impedance_laws.hpp"
 #include "control/impedance/task_path.hpp"
 #include "force_sensor_frame.hpp"
 
@@ -79,6 +81,59 @@ TEST(ImpedanceContact, TaskPathsLieAtTheDepthOfTheDesiredForce) {
       EXPECT_NEAR(n.dot(pt.n), 1.0, 1e-9) << shape << " " << k;
     }
   }
+}
+
+namespace {
+/// The force that tracking the truncated series (11)-(13) of the path's joint trajectory exactly
+/// would add: K |d - F_d / K| with d the depth of the fitted tip point in the plant's surface
+/// (the plant's geometry, its own code), the maximum over 2048 instants of one period.
+double fit_residual_max_N(int shape, double fd, std::size_t harmonics) {
+  namespace ci = control::impedance;
+  const ContactConfig c = surface(shape);
+  ci::TaskGeometry g;
+  g.shape = static_cast<ci::TaskShape>(shape);
+  g.center = c.center;
+  g.size = c.size;
+  g.corner_radius = c.corner_radius;
+  g.wavelength = c.wavelength;
+  g.travel = 0.12;
+  g.stiffness = 1e4;
+  g.contact_force = fd;
+  g.period_s = 2.0;
+  const ci::Arm2Model<double> m{};
+  double q1[ci::kRawSamples];
+  double q2[ci::kRawSamples];
+  EXPECT_TRUE(ci::raw_joint_trajectory(m, g, q1, q2));
+  const auto f1 = ci::fourier_fit<double, ci::kMaxHarmonics>(q1, g.period_s, harmonics);
+  const auto f2 = ci::fourier_fit<double, ci::kMaxHarmonics>(q2, g.period_s, harmonics);
+  double worst = 0.0;
+  for (int k = 0; k < 2048; ++k) {
+    const double t = g.period_s * k / 2048.0;
+    const double a = f1.value(t), b = f2.value(t);
+    const Eigen::Vector2d tip(0.52 * std::cos(a) + 0.52 * std::cos(a + b),
+                              0.52 * std::sin(a) + 0.52 * std::sin(a + b));
+    double d = 0.0;
+    Eigen::Vector2d n;
+    if (!arm2_plant::penetration(c, tip, d, n)) d = 0.0;
+    worst = std::max(worst, 1e4 * std::fabs(d - fd / 1e4));
+  }
+  return worst;
+}
+}  // namespace
+
+// The scenarios' harmonic counts (tools/hil_lib/scenarios/arm2_impedance.py): the smallest N
+// whose fit residual stays within the force sensor's noise (0.3 N) at 50 and 150 N. The rounded
+// triangle needs 48 (its curvature jumps at the corners: some 1.2 N at N = 24, 0.4 N at 40), the
+// sine floor 12, the circle fewer than 8.
+TEST(ImpedanceContact, HarmonicCountsFromTheFitResidual) {
+  for (const double fd : {50.0, 150.0}) {
+    EXPECT_LT(fit_residual_max_N(2, fd, 48), 0.3) << fd;
+    EXPECT_GT(fit_residual_max_N(2, fd, 40), 0.3) << fd;
+    EXPECT_GT(fit_residual_max_N(2, fd, 24), 1.0) << fd;
+    EXPECT_LT(fit_residual_max_N(3, fd, 12), 0.3) << fd;
+    EXPECT_LT(fit_residual_max_N(1, fd, 8), 0.01) << fd;
+  }
+  EXPECT_GT(fit_residual_max_N(3, 150.0, 8), 0.3);
 }
 
 TEST(ImpedanceContact, ForceSensorFrameRoundTripAndRejects) {

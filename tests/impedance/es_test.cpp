@@ -88,3 +88,47 @@ TEST(ImpedanceEs, WindowedCostAndForceWeightByHand) {
   EXPECT_NEAR(fw(50.0), 2.0 * std::tanh(0.5) + 5.0, 1e-15);
   EXPECT_LT(fw(400.0), fw(50.0));  // a stronger contact lowers the weight: more compliance
 }
+
+namespace {
+/// The mean of xi at a fixed l_hat = 1.2 (k = 0) on the quadratic cost seen through the moving
+/// mean of the last m = 101 samples (the window of (14) at 1 kHz: a delay of 50 ms), with the
+/// probe at 5 Hz (a quarter period of delay) and the demodulation phase phi.
+double windowed_gradient(double phi) {
+  EsParams<double> p = params(0.0);
+  p.omega = 2.0 * 3.14159265358979323846 * 5.0;
+  p.phase = phi;
+  ExtremumSeeking<double> es;
+  es.configure(p);
+  CostWindow<double, 128> w;
+  w.configure(101, 1.0, 0.0);
+  es.reset(1.2, cost(1.2));
+  for (int k = 0; k < 101; ++k) w.add({cost(1.2), 0.0, 0.0});
+  double sum = 0.0;
+  int n = 0;
+  const int steps = 200000;
+  for (int k = 0; k < steps; ++k) {
+    w.add({cost(es.applied()), 0.0, 0.0});
+    es.step(w.cost(), 1e-3);
+    if (k >= steps / 2) {
+      sum += es.xi();
+      ++n;
+    }
+  }
+  return sum / n;
+}
+}  // namespace
+
+// A windowed cost lags the probe by the window's delay theta = w (m - 1) dt / 2; demodulated with
+// the probe itself (the paper's form) the gradient is multiplied by cos(theta), here cos(pi / 2):
+// gone. With phi = theta it is back at (a^2 / 2) G dJ/dl, G = sin(w m dt / 2) / (m sin(w dt / 2))
+// the moving mean's gain at w (0.630).
+TEST(ImpedanceEs, WindowDelayNeedsTheDemodulationPhase) {
+  const double w = 2.0 * 3.14159265358979323846 * 5.0;
+  const double theta = w * 100 * 1e-3 / 2.0;
+  ASSERT_NEAR(theta, 3.14159265358979323846 / 2.0, 1e-12);
+  const double gain = std::sin(w * 101 * 1e-3 / 2.0) / (101 * std::sin(w * 1e-3 / 2.0));
+  const double expected = 0.05 * 0.05 / 2.0 * gain * 6.0 * (1.2 - 0.7);
+  EXPECT_NEAR(gain, 0.630, 0.001);
+  EXPECT_NEAR(windowed_gradient(theta), expected, 0.05 * expected);
+  EXPECT_LT(std::fabs(windowed_gradient(0.0)), 0.05 * expected);
+}

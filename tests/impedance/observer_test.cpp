@@ -5,6 +5,7 @@
 // (20) gives in steady state; and the printed (18) without tau converges to w_e + tau instead.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 #include <Eigen/Eigenvalues>
@@ -133,4 +134,59 @@ TEST(ImpedanceObserver, PrintedFormWithoutTauConvergesToTheWrongValue) {
   // the printed observer estimates w_e + tau (the hold torque is gravity minus w_e, some 30 N m)
   EXPECT_LT(last_err.norm(), 0.5);
   EXPECT_GT(last_miss, 10.0);
+}
+
+// The rule behind the scenarios' observer gain l0 = dt / min lambda_min(M) (tools/hil_lib/
+// scenarios/arm2_impedance.py): with the arm at rest under a constant external torque, the
+// explicit step of (18)-(19) multiplies the error (20) along each eigenvector of M (eigenvalue
+// lambda) by 1 - dt / (l lambda) per period. For l above dt / lambda_min the stiff mode's error
+// keeps its sign and shrinks every step; between dt / (2 lambda_min) and dt / lambda_min it
+// alternates sign; below dt / (2 lambda_min) it grows. lambda_min from the closed form of the
+// symmetric 2x2 eigenvalue of the plant's mass matrix (not the firmware's model code).
+TEST(ImpedanceObserver, EulerStepOfTheStiffModeByTheGainRule) {
+  const plant::Arm2Params arm = imptest::seed002_arm();
+  const Arm2Model<double> model{};
+  const Eigen::Vector2d q(-0.3, -2.1);  // a pose of the triangle task (q2 about -2.1 rad)
+  const Eigen::Matrix2d M = plant::mass_matrix(arm, q);
+  const double tr = M(0, 0) + M(1, 1);
+  const double det = M(0, 0) * M(1, 1) - M(0, 1) * M(1, 0);
+  const double lam_min = tr / 2.0 - std::sqrt(tr * tr / 4.0 - det);
+  const double lam_max = tr / 2.0 + std::sqrt(tr * tr / 4.0 - det);
+  // eigenvector of lambda_min: (M01, lambda_min - M00), normalised
+  Eigen::Vector2d v(M(0, 1), lam_min - M(0, 0));
+  v.normalize();
+  EXPECT_GT(lam_max / lam_min, 4.0);  // the modes are far apart: the rule is set by the stiff one
+  const double dt = 1e-3;
+  const Eigen::Vector2d w_e(6.0, -4.0);
+  const Eigen::Vector2d G = gravity(model, q);
+  const Eigen::Vector2d zero = Eigen::Vector2d::Zero();
+  // at rest: M 0 + C 0 + G = tau + w_e, so the drives hold with tau = G - w_e
+  auto stiff_errors = [&](double ell, int steps) {
+    DisturbanceObserver<double> obs;
+    obs.reset(zero, ell);
+    double e[8] = {};
+    for (int k = 0; k < steps; ++k) {
+      obs.step(M, Eigen::Matrix2d::Zero(), G, zero, G - w_e, dt);
+      e[k] = v.dot(obs.estimate(zero) - w_e);
+    }
+    return std::to_array(e);
+  };
+  const double ell_rule = dt / lam_min;
+  // 8 steps: the decaying errors stay far above the rounding (0.048^8 |e0|, some 1e-10 N m)
+  const auto above = stiff_errors(1.05 * ell_rule, 8);
+  const auto between = stiff_errors(0.8 * ell_rule, 8);
+  const auto below = stiff_errors(0.45 * ell_rule, 8);
+  const double e0 = -v.dot(w_e);
+  ASSERT_GT(std::fabs(e0), 1.0);
+  for (int k = 0; k < 8; ++k) {
+    // factor 1 - dt / (l lambda_min) per step: 0.048, -0.25, -1.22
+    EXPECT_NEAR(above[k], e0 * std::pow(1.0 - 1.0 / 1.05, k + 1), 1e-12 * std::fabs(e0)) << k;
+    EXPECT_GT(above[k] * e0, 0.0) << k;
+    if (k > 0) {
+      EXPECT_LT(between[k] * between[k - 1], 0.0) << k;
+      EXPECT_LT(std::fabs(between[k]), std::fabs(between[k - 1])) << k;
+      EXPECT_LT(below[k] * below[k - 1], 0.0) << k;
+      EXPECT_GT(std::fabs(below[k]), std::fabs(below[k - 1])) << k;
+    }
+  }
 }

@@ -71,6 +71,8 @@ constexpr hal::ParamSpec kParams[] = {
     {"controller.es.omega_h", "rad/s", 5, 0, 1e4, false, "ES high-pass corner"},
     {"controller.es.omega_l", "rad/s", 10, 0, 1e4, false, "ES demodulation low-pass corner"},
     {"controller.es.k", "1", -1000, -1e9, 1e9, false, "ES integrator gain (< 0 descends J)"},
+    {"controller.es.phase", "rad", 0, -10, 10, false,
+     "ES demodulation phase lag phi: a sin(w t - phi) (0: the probe itself, as printed)"},
     {"controller.es.ell_min", "s/(kg*m^2)", 1e-3, 1e-6, 10, false, "lower bound of l"},
     {"controller.es.ell_max", "s/(kg*m^2)", 0.02, 1e-6, 10, false, "upper bound of l"},
     {"controller.es.start_s", "s", 1.0, 0, 1e6, false,
@@ -79,7 +81,7 @@ constexpr hal::ParamSpec kParams[] = {
     {"controller.cost.lambda", "1", 0.99999, 0, 1, false, "lambda of (14)"},
     {"controller.cost.alpha", "1", 0, 0, 1e6, false, "alpha of (14)"},
     {"controller.cpg.g", "1/s", 20, 0.01, 1e4, false, "CPG convergence gains g_j = g_0"},
-    {"controller.cpg.harmonics", "count", 12, 1, 24, true, "oscillators N of (2)"},
+    {"controller.cpg.harmonics", "count", 12, 1, 64, true, "oscillators N of (2)"},
     {"controller.effort_limit", "N*m", 400, 0, 2000, false, "torque clamp of the laws"},
     {"task.shape", "1", 1, 1, 3, true, "1 circle (cylinder), 2 triangle (prism), 3 sine floor"},
     {"task.cx", "m", 0.6, -10, 10, false, "surface centre x"},
@@ -159,6 +161,7 @@ control::impedance::ImpedanceParams law_params(const hal::Platform& p) {
   r.es.omega_h = p.param("controller.es.omega_h");
   r.es.omega_l = p.param("controller.es.omega_l");
   r.es.k = p.param("controller.es.k");
+  r.es.phase = p.param("controller.es.phase");
   r.es.ell_min = p.param("controller.es.ell_min");
   r.es.ell_max = p.param("controller.es.ell_max");
   r.es_start_s = p.param("controller.es.start_s");

@@ -11,10 +11,13 @@
 // -l M w_e'. l has the units s / (kg m^2) (Lambda^-1 qd is a torque).
 //
 // Discretisation: explicit Euler of y over the control period with the state, model terms and
-// applied torque of the previous sample; stable while dt lambda_max(B) = dt / (l lambda_min(M))
-// < 2 (l above some 7e-4 on seed 002's arm at 1 kHz). A semi-implicit step (stable for any l)
-// was tried and left out: over the bus the closed loop, with its one-period command delay,
-// loses stability already below l = 1e-3, and at l = 2e-3 the explicit step tracked better.
+// applied torque of the previous sample. Per step the error of the mode of M with eigenvalue
+// lambda is multiplied by 1 - dt / (l lambda): stable while dt / (l lambda_min(M)) < 2 (l above
+// 5.6e-4 on seed 002's arm at 1 kHz, lambda_min 0.88 .. 1.0 kg m^2 on the contact tasks), free
+// of sign alternation for l >= dt / lambda_min(M) (the contact scenarios' rule for l0,
+// tests/impedance/observer_test.cpp). With the torque the drives report (not the command, which
+// acts one period later) the estimate does not feed back on itself: over the bus the closed loop
+// tracks better the smaller l down to 7e-4 and diverges at 6e-4.
 // When l changes between samples (extremum seeking), y is re-based so that w_hat stays
 // continuous (y = w_hat - qd / l_new): (18) is written for a constant Lambda.
 #pragma once

@@ -15,12 +15,16 @@
 // "l = l_pre + l'" is this update with the step written into the gain):
 //   applied gain    l(t) = l_hat + a sin(w t)           (probe d(t) = a sin(w t))
 //   high pass       eta' = w_h (J - eta)
-//   demodulation    xi'  = -w_l xi + w_l (J - eta) a sin(w t)
+//   demodulation    xi'  = -w_l xi + w_l (J - eta) a sin(w t - phi)
 //   integrator      l_hat' = k xi
-// For a slowly varying J(l), xi averages to (a^2 / 2) dJ/dl: the loop descends the cost only
-// with k < 0 (the paper leaves the sign of k open; a positive k climbs to a maximum). l_hat is
-// kept in [l_min, l_max] (the observer's discrete stability needs l > dt / lambda_min(M), see
-// disturbance_observer.hpp).
+// For a slowly varying J(l), xi averages to (a^2 / 2) G cos(theta - phi) dJ/dl, G and theta the
+// gain and phase lag with which J follows the probe: the loop descends the cost only with k < 0
+// (the paper leaves the sign of k open; a positive k climbs to a maximum). The paper demodulates
+// with the probe itself (phi = 0, the default); a cost measured over a window of m samples (14)
+// lags the probe by theta = w (m - 1) dt / 2 (the moving mean's delay), which at the image's 5 Hz
+// probe and 0.1 s window is nearly a quarter period: cos(theta) = 0.016, the gradient all but
+// vanishes. phi = theta restores it (tests/impedance/es_test.cpp). l_hat is kept in [l_min, l_max]
+// (the observer's Euler step needs l > dt / (2 lambda_min(M)), see disturbance_observer.hpp).
 #pragma once
 
 #include <cmath>
@@ -128,6 +132,7 @@ struct EsParams {
   S k = S(-1);       ///< integrator gain (< 0 descends J)
   S ell_min = S(0);  ///< bounds of l_hat
   S ell_max = S(1e9);
+  S phase = S(0);  ///< phi: demodulation phase lag [rad] (0: the paper's a sin(w t))
 };
 
 template <typename S>
@@ -145,10 +150,10 @@ class ExtremumSeeking {
   [[nodiscard]] S applied() const { return clamp(ell_hat_ + p_.a * std::sin(p_.omega * t_)); }
   /// One period with the cost J measured under applied().
   void step(S J, S dt) {
-    const S probe = std::sin(p_.omega * t_);
+    const S demod = std::sin(p_.omega * t_ - p_.phase);
     const S hp = J - eta_;                                             // J - eta
     eta_ += dt * p_.omega_h * hp;                                      // eta'
-    xi_ += dt * (-p_.omega_l * xi_ + p_.omega_l * hp * p_.a * probe);  // xi'
+    xi_ += dt * (-p_.omega_l * xi_ + p_.omega_l * hp * p_.a * demod);  // xi'
     ell_hat_ = clamp(ell_hat_ + dt * p_.k * xi_);                      // l_hat' = k xi
     t_ += dt;
   }

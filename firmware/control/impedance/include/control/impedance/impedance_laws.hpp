@@ -46,7 +46,8 @@
 
 namespace control::impedance {
 
-inline constexpr std::size_t kMaxHarmonics = 24;
+/// Capacity of the CPG (2) per joint (the rounded triangle's fit needs 48, see the scenarios).
+inline constexpr std::size_t kMaxHarmonics = 64;
 inline constexpr std::size_t kRawSamples = 512;
 inline constexpr std::size_t kMaxCostWindow = 2048;
 
@@ -69,9 +70,12 @@ struct ImpedanceParams {
   /// (15): w_force in [c2 - c1, c2 + c1]; joint stiffness of (16) w_force P_d [N m/rad].
   ForceWeight<double> force_weight{1e5, 2e5, 1e4, 1.0};
 
-  /// l at start [s/(kg m^2)] ("from historical data": fixed-l runs of the circle and triangle
-  /// tasks over the bus track best near 1.5e-3; at 1e-3 the loop with the bus's one-period
-  /// command delay is already worse, below 7e-4 the Euler observer itself is unstable at 1 kHz).
+  /// l at start [s/(kg m^2)] (the image's default 1.5e-3; the contact scenarios set
+  /// l0 = dt / min lambda_min(M) over the task, some 1.1e-3 at 1 kHz, the smallest l whose Euler
+  /// step of (18) does not overshoot on M's stiffest direction: the lag of (20), l M w_e', is the
+  /// observer's largest error at the triangle's corners. Over the bus, fixed-l runs at 150 N
+  /// track better down to 7e-4 (triangle 0.0040, 0.0031, 0.0025 deg at 1.5e-3, 1e-3, 7e-4); the
+  /// step is unstable below dt / (2 lambda_min), 5.6e-4: l = 6e-4 diverges on every task).
   double ell0 = 0.0015;
   EsParams<double> es{1e-4, 2.0 * 3.14159265358979323846 * 5.0, 5.0, 10.0, -1000.0, 1e-3, 0.02};
   /// Extremum seeking starts this long after reset() (and once the window of (14) is full):
