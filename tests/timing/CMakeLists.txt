@@ -28,3 +28,15 @@ add_test(NAME timing.cycle_report
           --work ${CMAKE_CURRENT_BINARY_DIR}/cycle_report)
 set_tests_properties(timing.cycle_report PROPERTIES LABELS "timing" TIMEOUT 300 RUN_SERIAL TRUE
   REQUIRED_FILES "${_hil_bins}")
+
+# The same seccomp window around every image with every law (the images as app_main builds them),
+# one executable per image (each image library defines app_main).
+set(_images fw_app_arm2 fw_app_arm2_impedance fw_app_hexapod fw_app_lwr)
+foreach(i RANGE 3)
+  list(GET _images ${i} _lib)
+  mc_add_gtest(NAME image_syscall_test_${i}
+    SOURCES image_syscall_test.cpp
+    LIBS ${_lib} hal_linux
+    LABELS unit runtime)
+  target_compile_definitions(image_syscall_test_${i} PRIVATE MC_IMAGE=${i})
+endforeach()
