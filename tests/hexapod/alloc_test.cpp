@@ -109,14 +109,16 @@ TEST(HexapodNoAlloc, CounterSeesAnAllocation) {
 #endif
 }
 
-std::uint64_t allocations_over_updates(Law law, control::hexapod::TaskKind kind) {
+std::uint64_t allocations_over_updates(Law law, control::hexapod::TaskKind kind,
+                                       int latency_periods = 0) {
   control::hexapod::NominalModel nom;
   nom.p_hat = hm::rigid_parameters(hm::MassModel{}, nom.kin);
   nom.pf_bar = 0.5 * hm::friction_parameters(hm::FrictionModel{});
   control::hexapod::TaskSpec spec;
   spec.kind = kind;
-  HexapodController c(law, control::hexapod::LawGains{}, nom,
-                      control::hexapod::HexapodTrajectory(spec));
+  control::hexapod::LawGains gains;
+  gains.latency_periods = latency_periods;
+  HexapodController c(law, gains, nom, control::hexapod::HexapodTrajectory(spec));
   double q[6], qd[6] = {}, fb[6] = {}, effort[6] = {};
   bool fresh[6] = {true, true, true, true, true, true};
   double telemetry[runtime::kMaxTelemetry] = {};
@@ -150,6 +152,9 @@ TEST(HexapodNoAlloc, TwoThousandUpdatesOfEachLaw) {
     EXPECT_EQ(allocations_over_updates(l, control::hexapod::TaskKind::kCircle), 0u)
         << control::hexapod::to_string(l);
     EXPECT_EQ(allocations_over_updates(l, control::hexapod::TaskKind::kSquareOffset), 0u)
+        << control::hexapod::to_string(l);
+    // with the latency compensation (the image's default)
+    EXPECT_EQ(allocations_over_updates(l, control::hexapod::TaskKind::kCircle, 1), 0u)
         << control::hexapod::to_string(l);
   }
 }

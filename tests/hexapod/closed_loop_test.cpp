@@ -3,8 +3,10 @@
 // friction (p_f_bar = p_f_hat / 2, the paper's robustness experiment). On both motions the
 // ordering of Fig. 4 holds: RMS(cf-ff) > RMS(p-ff) > RMS(p-sm); in the offset case every law
 // converges and P-SM' converges better than P-SM; the other reading of Table 2's K_I column
-// makes P-SM' unstable; and with the bus's one-period command latency Table 2's P-SM oscillates
-// while the image's widened boundary layers restore the ordering.
+// makes P-SM' unstable; with the bus's one-period command latency and no compensation Table 2's
+// P-SM oscillates while widened boundary layers restore the ordering; with the laws' latency
+// compensation (latency_periods = 1, in-flight commands through the nominal mass matrix) Table
+// 2's own boundary layers are stable again.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -37,7 +39,8 @@ struct Result {
 };
 
 Result run(Law law, TaskKind kind, double duration, double settle_s, double kis_scale = 1.0,
-           double eps_scale = 1.0, bool bus_delay = false) {
+           double eps_scale = 1.0, bool bus_delay = false, int compensate = 0,
+           control::hexapod::LatencyPrediction pred = control::hexapod::LatencyPrediction::kModel) {
   TaskSpec spec;
   spec.kind = kind;
   NominalModel nom;
@@ -46,6 +49,8 @@ Result run(Law law, TaskKind kind, double duration, double settle_s, double kis_
   LawGains gains;
   for (double& k : gains.ki_sm) k *= kis_scale;
   for (double& e : gains.eps) e *= eps_scale;
+  gains.latency_periods = compensate;
+  gains.latency_prediction = pred;
   HexapodController c(law, gains, nom, HexapodTrajectory(spec));
   hexsim::SimHexapod sim;
   sim.one_cycle_delay = bus_delay;
@@ -72,7 +77,7 @@ Result run(Law law, TaskKind kind, double duration, double settle_s, double kis_
     runtime::ControlOutput out{std::span<double>(effort, 6), std::span<double>(tel, 24)};
     c.update(in, out);
     // errors of this cycle: true lengths against the law's reference of this cycle
-    const hm::Vec6 e = sim.q_true - c.desired().q;
+    const hm::Vec6 e = sim.q_true - c.reference_q();
     const double en = e.norm();
     if (!std::isfinite(en)) r.finite = false;
     if (k == 0) e0 = e;
@@ -187,6 +192,56 @@ TEST(HexClosedLoopBus, OnePeriodCommandLatency) {
     if (kind == TaskKind::kCircle) {
       EXPECT_GT(prime2.rms_norm, 3 * psm2.rms_norm) << name;
     }
+  }
+}
+
+TEST(HexClosedLoopBus, CompensatedLatencyTable2) {
+  // The same one-period latency with the laws' compensation (LawGains::latency_periods = 1, the
+  // image's default): the desired motion at the time the command acts and the strut state
+  // predicted over the latency. With the in-flight commands through the nominal mass matrix
+  // (kModel, the default) Table 2's boundary layers (eps x 1) are stable again and the ordering
+  // of Fig. 4 holds; CF-FF and P-FF come within 15 % of their no-latency errors. With the
+  // observer's velocity alone (kObserver) P-SM still oscillates: the observer's velocity has no
+  // phase lead above its bandwidth (see hexapod_laws.hpp). P-SM' (eps / 4) stays unstable with
+  // the latency even compensated: reported.
+  using control::hexapod::LatencyPrediction;
+  for (const TaskKind kind : {TaskKind::kCircle, TaskKind::kSquare}) {
+    const char* name = kind == TaskKind::kCircle ? "circle +T comp" : "square +T comp";
+    const Result cf0 = run(Law::kCfFf, kind, 1.2, 0.5);
+    const Result pff0 = run(Law::kPFf, kind, 1.2, 0.5);
+    const Result psm0 = run(Law::kPSm, kind, 1.2, 0.5);
+    const Result cf = run(Law::kCfFf, kind, 1.2, 0.5, 1.0, 1.0, true, 1);
+    const Result pff = run(Law::kPFf, kind, 1.2, 0.5, 1.0, 1.0, true, 1);
+    const Result psm = run(Law::kPSm, kind, 1.2, 0.5, 1.0, 1.0, true, 1);
+    const Result prime = run(Law::kPSmPrime, kind, 1.2, 0.5, 1.0, 1.0, true, 1);
+    const Result psm_obs =
+        run(Law::kPSm, kind, 1.2, 0.5, 1.0, 1.0, true, 1, LatencyPrediction::kObserver);
+    const Result pff_obs =
+        run(Law::kPFf, kind, 1.2, 0.5, 1.0, 1.0, true, 1, LatencyPrediction::kObserver);
+    report(name, Law::kCfFf, cf);
+    report(name, Law::kPFf, pff);
+    report(name, Law::kPSm, psm);
+    report(name, Law::kPSmPrime, prime);
+    report("  kObserver", Law::kPFf, pff_obs);
+    report("  kObserver", Law::kPSm, psm_obs);
+    std::printf("%s: ratio to no latency cf-ff %.3f p-ff %.3f p-sm %.3f\n", name,
+                cf.rms_norm / cf0.rms_norm, pff.rms_norm / pff0.rms_norm,
+                psm.rms_norm / psm0.rms_norm);
+    EXPECT_GT(cf.rms_norm, pff.rms_norm) << name;
+    EXPECT_GT(pff.rms_norm, psm.rms_norm) << name;
+    EXPECT_LT(cf.rms_norm, 1.15 * cf0.rms_norm) << name;
+    EXPECT_LT(pff.rms_norm, 1.15 * pff0.rms_norm) << name;
+    EXPECT_LT(psm.rms_norm, 2.0 * psm0.rms_norm) << name;
+    EXPECT_LT(psm.observer_rms, 2.0 * psm0.observer_rms) << name;  // no oscillation
+    EXPECT_GT(psm_obs.observer_rms, 10.0 * psm.observer_rms) << name;
+    EXPECT_GT(psm_obs.rms_norm, 3.0 * psm.rms_norm) << name;
+  }
+  // offset: with the compensation P-SM' (eps / 4) oscillates, so Fig. 8's overshoot ordering is
+  // not restored in this simulation either (printed)
+  for (const Law l : {Law::kPSm, Law::kPSmPrime}) {
+    const Result r = run(l, TaskKind::kSquareOffset, 1.2, 0.6, 1.0, 1.0, true, 1);
+    report("offset +T comp", l, r);
+    std::printf("               overshoot %.1f um\n", r.overshoot * 1e6);
   }
 }
 

@@ -225,6 +225,73 @@ TEST(HexLaws, FeedforwardAtZeroErrorAndSigmaByHand) {
   EXPECT_NEAR(d.effort[0], uc0 - 1400 * 0.042, 1e-9);
 }
 
+TEST(HexLaws, LatencyCompensationFeedforwardAndPredictionByHand) {
+  // latency_periods = 1: at zero error the command is the feedforward of the interval in which it
+  // acts, A p_hat + A_f p_f_bar at t + T, and the recorded reference stays q_d(t).
+  TaskSpec s;
+  s.kind = TaskKind::kCircle;
+  const hm::Kinematics kin = hm::make_kinematics(hm::Geometry{});
+  const hm::RigidParams p = hm::rigid_parameters(hm::MassModel{}, kin);
+  const hm::FrictionParams pf = hm::friction_parameters(hm::FrictionModel{});
+  LawGains g;
+  g.latency_periods = 1;
+  for (Law l : {Law::kPFf, Law::kPSm}) {
+    Driver d(l, s, g);
+    double worst = 0.0, worst_ref = 0.0;
+    for (int k = 0; k < 600; ++k) {
+      const double t = k * kT;
+      hm::Motion m, m1;
+      HexapodTrajectory(s).at(t, m);
+      HexapodTrajectory(s).at(t + kT, m1);
+      hm::Evaluation ev, ev1;
+      hm::evaluate(kin, m, ev);
+      hm::evaluate(kin, m1, ev1);
+      d.step(ev.q);
+      const Vec6 uc = ev1.a * p + ev1.af * (0.5 * pf);
+      for (int j = 0; j < 6; ++j) worst = std::max(worst, std::abs(d.effort[j] - uc(j)));
+      worst_ref = std::max(worst_ref, (d.law.reference_q() - ev.q).cwiseAbs().maxCoeff());
+    }
+    EXPECT_LT(worst, 1e-6) << control::hexapod::to_string(l);
+    EXPECT_LT(worst_ref, 1e-15) << control::hexapod::to_string(l);
+  }
+  // The prediction by hand (kModel): P-FF at rest with strut 1 held 1 mm long. Cycle 0: nothing
+  // in flight, s1 - s2 = Lambda_1 e, command du = -K_D Lambda_1 e on strut 1. Cycle 1 (the
+  // observer error is still 0): the strut acceleration of du by the nominal model, a = M_a^-1 du,
+  // with M_a from the regressor's acceleration columns (at rest qddot_a = K vdot exactly); then
+  // e_p = e + T^2 / 2 a, edot_p = T a and s1 - s2 = edot_p + Lambda_1 e_p.
+  Driver d(Law::kPFf, s, g);
+  Vec6 q, qd;
+  desired(s, 0.0, q, qd);
+  Vec6 qm = q;
+  qm(0) += 0.001;
+  d.step(qm);
+  EXPECT_NEAR(d.law.sigma()(0), 42 * 0.001, 1e-12);
+  Vec6 du = Vec6::Zero();
+  du(0) = -1400 * 0.042;
+  d.step(qm);
+  hm::Motion m;
+  HexapodTrajectory(s).at(kT, m);  // at rest: the action time's pose is home
+  hm::Evaluation ev0;
+  hm::evaluate(kin, m, ev0);
+  hm::Mat6 ma;
+  const hm::Mat6 kinv = ev0.k.inverse();
+  for (int j = 0; j < 6; ++j) {
+    hm::Motion mj = m;
+    mj.a = kinv.col(j);
+    hm::Evaluation evj;
+    hm::evaluate(kin, mj, evj);
+    ma.col(j) = evj.a * p - ev0.a * p;
+  }
+  const Vec6 a = ma.lu().solve(du);
+  Vec6 e = Vec6::Zero();
+  e(0) = 0.001;
+  const Vec6 sigma = kT * a + 42.0 * (e + 0.5 * kT * kT * a);
+  std::printf("prediction by hand: a = %.4f m/s^2 on strut 1, s1 - s2 = %.6f m/s\n", a(0),
+              sigma(0));
+  EXPECT_LT(a(0), -1.0);  // a real effect: the 58.8 N decelerate strut 1
+  for (int j = 0; j < 6; ++j) EXPECT_NEAR(d.law.sigma()(j), sigma(j), 1e-9) << j;
+}
+
 TEST(HexLaws, ForceClampAndNonFinite) {
   TaskSpec s;
   LawGains g;

@@ -31,6 +31,41 @@
 // Y_f,k - K_I,k I_k with I_k += T Y_f,k accumulated only in the cycles inside the layer (the
 // paper's int_{t0}^t read as the integral over the in-layer time since the start of RUN).
 // Every command is clamped to +-force_limit (and a non-finite one set to 0).
+//
+// Command latency (a gap of the paper: its dSPACE board samples, computes and outputs within one
+// sample, so a command acts over the interval that starts at its own measurement). Over a CiA 402
+// bus in cyclic synchronous mode the drives latch the command computed from the feedback of SYNC
+// k only at SYNC k+1: it acts over [t_k + L T, t_k + (L + 1) T] with L = 1, one period after the
+// measurement it was computed from. LawGains::latency_periods = L > 0 makes every law compute the
+// command for the interval in which it will act (L = 0: the seed's convention, no prediction):
+//   - the desired motion (u_C of (11), A_f of (36)-(38), q_a,d, qdot_a,d) is evaluated at
+//     t_k + h, h = L T, the time the command takes effect;
+//   - the strut state is predicted over h in deviation from the desired motion, starting from the
+//     error at t_k, e = q_a - q_a,d, and the law's own velocity-error estimate edot (P-FF, P-SM,
+//     P-SM': the observer's, edot = qhat_dot_a - qdot_a,d = (z - qdot_a,d) + L_D ehat of (16);
+//     CF-FF: the difference quotient's, qdot_num - qdot_a,d). Two predictors
+//     (LawGains::latency_prediction):
+//     kObserver: the observer (16) propagated over h with its error ehat held (the measurement
+//       predicted by the observer's own velocity): e_p = e + h edot, edot_p = edot + h L_P ehat
+//       ((z - qdot_a,d)' = L_P ehat is the observer's error acceleration; CF-FF: edot held).
+//       For L = 1 exactly one step of the observer's own Euler integration.
+//     kModel (default): the L commands already sent and not yet acting ("in flight", the drives
+//       latch them in turn) are known, and so is the part of each that is not feedforward, du_i =
+//       u_i - u_C,i (u_C,i was computed for the same interval, so by the nominal model it alone
+//       gives the desired acceleration): per in-flight command, oldest first, over one period,
+//         a_i = M_a^-1 du_i,  e_p += T edot_p + T^2 / 2 a_i,  edot_p += T a_i,
+//       with the nominal mass matrix M_a = J^T M_x J of p_hat (M_a^-1 = K M_x^-1 K^T, M_x the
+//       platform's 6 x 6 spatial inertia at o from the 10 parameters, at the desired pose; no
+//       inverse of K). The same for every law (CF-FF from its difference quotient).
+//     Why two: the observer's velocity carries no phase lead above its bandwidth (at high
+//     frequency qhat_dot -> L_D q_a, a position), so kObserver does not restore the phase the
+//     latency takes at the lightest mode of M_a (about 1.5 kg at home, crossover some 500 rad/s
+//     with P-SM's in-layer gains); the in-flight commands do (tests/hexapod/closed_loop_test.cpp).
+//   then s1 - s2 = edot_p + Lambda_1 e_p - Lambda_2 ehat (P-FF, P-SM: the observer error itself
+//   is not predicted), CF-FF: u_a = -K_P e_p - k_I int(e_p) - K_D edot_p.
+//   The observer keeps running on the measurements at t_k (q_a,d and qdot_a,d at t_k), and the
+//   telemetry's q_ref, x_ref and qd_hat stay those of the measurement time t_k, so that the
+//   recorded error is the true one.
 #pragma once
 
 #include <array>
@@ -75,6 +110,9 @@ inline constexpr FrictionArray kTable2Eps = {0.06, 0.06, 0.16, 0.16, 0.16, 0.16,
 inline constexpr FrictionArray kTable2Ki = {0.31,  0.35,   49.69, 37.21,  64.52, 36.33, 52.37,
                                             70.39, 105.36, 74.24, 114.40, 75.97, 89.21, 110.78};
 
+/// How the strut state is predicted over the command latency (see the top of the file).
+enum class LatencyPrediction : int { kObserver = 0, kModel = 1 };
+
 struct LawGains {
   // CF-FF (Table 2)
   double kp = 38000.0;    ///< [N/m]
@@ -92,7 +130,14 @@ struct LawGains {
   double prime_ki_factor = 100.0;  ///< P-SM': K_I x this
   double prime_eps_divisor = 4.0;  ///< P-SM': epsilon / this
   double force_limit = 300.0;      ///< [N]
+  /// Periods between the measurement a command is computed from and the start of the interval in
+  /// which it acts (over the bus: 1); 0 = no compensation (the seed's convention). Clamped to
+  /// [0, kMaxLatencyPeriods]. See the top of the file.
+  int latency_periods = 0;
+  LatencyPrediction latency_prediction = LatencyPrediction::kModel;
 };
+
+inline constexpr int kMaxLatencyPeriods = 8;
 
 /// The nominal model of the feedforward: geometry, p_hat (10) and p_f_bar (14, already scaled).
 struct NominalModel {
@@ -132,13 +177,21 @@ class HexapodController final : public runtime::ControlLaw {
   /// State after the last update (for tests and plots).
   [[nodiscard]] const models::hexapod::Vec6& qhat() const { return qhat_; }
   [[nodiscard]] const models::hexapod::Vec6& qhat_dot() const { return qhat_dot_; }
+  /// s1 - s2 as used by the law (predicted over the latency when latency_periods > 0).
   [[nodiscard]] const models::hexapod::Vec6& sigma() const { return sigma_; }
   [[nodiscard]] const models::hexapod::FrictionParams& y_f() const { return yf_; }
   [[nodiscard]] const models::hexapod::FrictionParams& u_f() const { return uf_; }
   [[nodiscard]] const models::hexapod::FrictionParams& integral() const { return integral_; }
   [[nodiscard]] std::uint32_t layer_mask() const { return layer_mask_; }
   [[nodiscard]] const models::hexapod::Vec6& u_c() const { return uc_; }
+  /// The model evaluation of the desired motion the law used (at t + latency_periods T).
   [[nodiscard]] const models::hexapod::Evaluation& desired() const { return ev_; }
+  /// Desired strut lengths and velocities at the measurement time t of the last update (equal to
+  /// desired().q / .qd when latency_periods = 0): the reference of the recorded error.
+  [[nodiscard]] const models::hexapod::Vec6& reference_q() const { return ref_q_; }
+  [[nodiscard]] const models::hexapod::Vec6& reference_qd() const { return ref_qd_; }
+  /// The compensated latency (LawGains::latency_periods, clamped).
+  [[nodiscard]] int latency_periods() const { return latency_; }
   [[nodiscard]] std::uint64_t invalid_model_cycles() const { return invalid_; }
 
   /// (37)-(38) alone: u_f from Y_f, updating the in-layer integrals by dt (exposed for tests).
@@ -146,6 +199,11 @@ class HexapodController final : public runtime::ControlLaw {
 
  private:
   void evaluate_desired(double t);
+  /// q_a,d and qdot_a,d at the measurement time t (IK and K only), when latency_ > 0.
+  void evaluate_reference(double t);
+  /// The error and its rate predicted over the latency (kModel: the in-flight commands).
+  void predict(const models::hexapod::Vec6& e, const models::hexapod::Vec6& edot, double dt,
+               models::hexapod::Vec6& ep, models::hexapod::Vec6& edot_p) const;
   void fill_telemetry(std::span<double> tel) const;
 
   Law law_;
@@ -155,8 +213,19 @@ class HexapodController final : public runtime::ControlLaw {
   FrictionArray eps_{};
   FrictionArray ki_{};
 
+  int latency_ = 0;
+  /// Commands in flight (their non-feedforward parts du = u - u_C), ring of latency_ entries;
+  /// inflight_head_ is the oldest (the one acting next).
+  std::array<models::hexapod::Vec6, kMaxLatencyPeriods> inflight_{};
+  int inflight_head_ = 0;
+  /// Inverse of the platform's spatial inertia at o in P from p_hat (zero when p_hat has no
+  /// positive-definite inertia: then the model predictor adds nothing).
+  models::hexapod::Mat6 mp_inv_ = models::hexapod::Mat6::Zero();
   models::hexapod::Motion desired_{};
   models::hexapod::Evaluation ev_{};
+  models::hexapod::Motion ref_motion_{};  ///< desired motion at the measurement time
+  models::hexapod::Vec6 ref_q_ = models::hexapod::Vec6::Zero();
+  models::hexapod::Vec6 ref_qd_ = models::hexapod::Vec6::Zero();
   models::hexapod::Vec6 uc_ = models::hexapod::Vec6::Zero();
   models::hexapod::Vec6 ur_ = models::hexapod::Vec6::Zero();
   // observer (16)
