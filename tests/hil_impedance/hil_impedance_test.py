@@ -10,10 +10,11 @@ controller at task.contact_force_N = 50, 100 and 150 N (3 s of RUN each, lockste
     D = 30 N s/m): where the plant reports a depth d > 0, |f_n - K d| stays within what the
     damping term can give;
   - the proposed law (impedance-es) has a lower mean tracking error and a lower mean force error
-    than the torque-based baseline at the (task, force) pairs where this reproduction finds it:
-    every force level of the circle and the sine, 50 and 100 N of the triangle. At 150 N on the
-    triangle the baseline is ahead (the observer lags the contact torque turning at the rounded
-    corners; see the README's seed 002 section): that comparison is printed, not asserted.
+    than the torque-based baseline at every force level (the paper's ordering, Tables 3-5). The
+    closest case is the triangle at 150 N, where the observer lags the contact torque turning
+    at the rounded corners by l M w_e' (20): the scenario's observer gain (l0 = dt /
+    lambda_min(M)) and harmonic count (48, from the fit residual) are what keep it ahead there
+    (README, seed 002).
 
     hil_impedance_test.py --bin BUILD_DIR --work DIR TASK
 """
@@ -30,8 +31,6 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 HIL = os.path.join(ROOT, "tools", "hil")
 FORCES = (50, 100, 150)
 CONTROLLERS = ("impedance-es", "impedance-fixed", "torque-impedance")
-ORDERED = {("circle", 50), ("circle", 100), ("circle", 150), ("triangle", 50),
-           ("triangle", 100), ("sine", 50), ("sine", 100), ("sine", 150)}
 SETTLE_S = 1.0
 
 failures = []
@@ -132,13 +131,10 @@ def main():
                                               for c in CONTROLLERS))
     for f in FORCES:
         es, base = res[(f, "impedance-es")], res[(f, "torque-impedance")]
-        line = "%s F=%d: impedance-es below torque-impedance in tracking (%.5f < %.5f deg) " \
-               "and force error (%.3f < %.3f N)" % (a.task, f, es[0], base[0], es[1], base[1])
-        if (a.task, f) in ORDERED:
-            check(es[0] < base[0] and es[1] < base[1], line)
-        else:
-            print("info %s: %s" % ("holds" if es[0] < base[0] and es[1] < base[1] else
-                                   "does not hold", line))
+        check(es[0] < base[0] and es[1] < base[1],
+              "%s F=%d: impedance-es below torque-impedance in tracking (%.5f < %.5f deg, ratio "
+              "%.2f) and force error (%.3f < %.3f N, ratio %.2f)" % (
+                  a.task, f, es[0], base[0], es[0] / base[0], es[1], base[1], es[1] / base[1]))
     if failures:
         print("\n%d check(s) failed" % len(failures))
         return 1

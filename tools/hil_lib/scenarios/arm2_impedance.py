@@ -14,6 +14,12 @@ except 0.4 kg more on link 2 (the force sensor and the stylus at the tip) that t
 model does not know; joint friction (Coulomb 1 N m, breakaway 1.2 N m, viscous 0.5 N m s/rad);
 surface stiffness 1e4 N/m, damping 30 N s/m, tip friction 0.1; sensor noise 0.3 N per component;
 drive torque limit 400 N m.
+
+Firmware values beyond the paper's gains, each from a rule stated where it is set below: the
+CPG's harmonic count from the Fourier fit's residual (HARMONICS), the observer gain l0 from the
+Euler step of (18) on M's stiffest mode (observer_gain_rule()), lambda of (14) so that its two
+terms weigh alike (COST_LAMBDA), the probe frequency off the lap's harmonics and the
+demodulation phase of the window's delay (ES_OMEGA, ES_PHASE).
 """
 import math
 import os
@@ -54,8 +60,15 @@ TASKS = {
     "sine": (3, 0.6, -0.3, 0.03, 0.25, 0.12),
 }
 CORNER_RADIUS = 0.05
-# oscillators of (2): the rounded triangle's curvature jumps need more harmonics
-HARMONICS = {"circle": 12, "triangle": 24, "sine": 12}
+# oscillators N of (2), by the fit residual: the smallest N (of 8, 12, 16, 24, 32, 40, 48, ...)
+# whose truncated series (11)-(13) of the path's joint trajectory, tracked exactly, stays within
+# the force sensor's noise (0.3 N) of F_d: K_e max |n . (p(fit) - p_d)| <= 0.3 N at 50, 100 and
+# 150 N. Circle: below 1e-3 N from N = 8 on (12 kept); sine: 0.22 N at N = 12 (150 N); the
+# rounded triangle, whose curvature jumps at the corners make the coefficients fall off as j^-3:
+# 1.16 N at N = 24, 0.39 N at 40, 0.27 N at 48 (fit_residual_N() below; the firmware's own fit
+# against the plant's surfaces in tests/impedance/contact_test.cpp).
+HARMONICS = {"circle": 12, "triangle": 48, "sine": 12}
+FIT_RESIDUAL_TOL_N = 0.3
 # the paper's gains per case (K_z, k_g, K_d, C_d) in this tree's units (x100, as printed, x40,
 # as printed; see firmware/control/impedance/include/control/impedance/impedance_laws.hpp)
 GAINS = {
@@ -94,6 +107,124 @@ def ik(x, y, elbow=ELBOW):
     return q1, q2
 
 
+# lambda of (14), so that its two terms weigh alike: (1 - lambda) / lambda = mean |q_d - q|^2 /
+# mean s_k^2 (deg^2 over N^2), the median over the nine cases of fixed-l runs (3 s, 1.6e-9; the
+# ratio ranges over 7.6e-10 .. 6.1e-9). The image's default 1 - 1e-5 lets the force term
+# (about F_d^2 = 2.5e3 .. 2.3e4 N^2) outweigh the tracking term (4e-6 .. 7e-5 deg^2) 1e4-fold:
+# J is then the power of the estimate |F_hat|^2, which falls as l grows (a smoother, later
+# estimate; triangle at 150 N, fixed l of 1e-3, 1.2e-3, 1.5e-3: J 0.2348, 0.2343, 0.2340) while
+# the tracking worsens (0.0031, 0.0035, 0.0040 deg): its minimum is not the law's best l.
+COST_LAMBDA = 1.0 - 1.6e-9
+PERIOD_S = 1e-3  # runtime.period_us = 1000
+
+# extremum seeking's probe and demodulation. The image's 5 Hz probe is the 10th harmonic of the
+# 2 s lap: J's variation along the path (corners, curvature) then demodulates into a constant
+# "gradient" that the integrator follows whatever J(l) does (with the image's ES values l rose
+# by 2.5e-5 per second on the triangle at 150 N, from 1.12e-3 to 1.6e-3 in 18 s; at 5.25 Hz and
+# otherwise the same it stayed within 2 % of 1.14e-3). At 5.25 Hz, an odd multiple of half the
+# lap frequency, the path's harmonics beat at 0.25 Hz and more and cancel over two laps. The window of (14) (m = 100 samples at
+# 1 kHz) delays J by (m - 1) dt / 2 = 49.5 ms, 1.63 rad of the probe: demodulated with the probe
+# itself (phi = 0) the gradient would come with cos(1.63) = -0.06, the wrong sign; phi is that
+# delay (control/impedance/extremum_seeking.hpp).
+COST_WINDOW = 100
+ES_OMEGA = 2 * math.pi * 5.25
+ES_PHASE = ES_OMEGA * (COST_WINDOW - 1) * PERIOD_S / 2
+
+# the firmware's nominal model (seed 002 Section 2.1) for the observer-gain rule below
+NOMINAL = dict(m1=3.5, m2=3.5, d1=0.25, d2=0.25, i1=1.3, i2=1.9)
+TASK_STIFFNESS = 1e4
+FORCES_N = (50.0, 100.0, 150.0)
+
+
+def path_point(task, u, fd):
+    """The desired tip point and the surface's outward normal at the fraction u of the period
+    (the path F_d / K inside the surface; own code, as the firmware's task_point())."""
+    shape, cx, cy, size, lam, travel = TASKS[task]
+    delta = fd / TASK_STIFFNESS
+    u -= math.floor(u)
+    if shape == 1:
+        a = math.pi + 2 * math.pi * u
+        n = np.array([math.cos(a), math.sin(a)])
+        return np.array([cx, cy]) + (size - delta) * n, n
+    if shape == 2:
+        r = CORNER_RADIUS - delta
+        edge = size * math.sqrt(3.0)
+        arc = 2 * math.pi / 3 * r
+        s = u * (3 * edge + 3 * arc)
+        for k in range(3):
+            a0 = math.radians(210.0 + 120.0 * k)
+            v0 = np.array([cx + size * math.cos(a0), cy + size * math.sin(a0)])
+            v1 = np.array([cx + size * math.cos(a0 + 2 * math.pi / 3),
+                           cy + size * math.sin(a0 + 2 * math.pi / 3)])
+            na = math.radians(270.0 + 120.0 * k)
+            if s <= edge:
+                n = np.array([math.cos(na), math.sin(na)])
+                return v0 + r * n + s / edge * (v1 - v0), n
+            s -= edge
+            if s <= arc or k == 2:
+                n = np.array([math.cos(na + s / r), math.sin(na + s / r)])
+                return v1 + r * n, n
+            s -= arc
+    k = 2 * math.pi / lam
+    x = cx + travel * math.sin(2 * math.pi * u)
+    dy = size * k * math.cos(k * (x - cx))
+    n = np.array([-dy, 1.0]) / math.hypot(dy, 1.0)
+    return np.array([x, cy + size * math.sin(k * (x - cx))]) - delta * n, n
+
+
+def path_joints(task, fd, samples=512):
+    """q_i0: the inverse kinematics of the path at `samples` instants of one period, unwrapped."""
+    q = np.array([ik(*path_point(task, k / samples, fd)[0]) for k in range(samples)])
+    return np.unwrap(q, axis=0)
+
+
+def mass_matrix_eigs(q1, q2, m=NOMINAL):
+    """Eigenvalues (ascending) of the nominal M(q) of the firmware's model (Lagrange form of
+    Section 2.1, see control/impedance/arm2_dynamics.hpp)."""
+    c2 = math.cos(q2)
+    m11 = m["m1"] * m["d1"] ** 2 + m["i1"] + m["i2"] + m["m2"] * (
+        L1 * L1 + m["d2"] ** 2 + 2 * L1 * m["d2"] * c2)
+    m12 = m["i2"] + m["m2"] * (m["d2"] ** 2 + L1 * m["d2"] * c2)
+    m22 = m["i2"] + m["m2"] * m["d2"] ** 2
+    return np.linalg.eigvalsh(np.array([[m11, m12], [m12, m22]]))
+
+
+def observer_gain_rule(task, dt=PERIOD_S):
+    """l0 = dt / min lambda_min(M) over the task's paths at 50, 100 and 150 N: the smallest l
+    whose Euler step of the observer (18)-(19) does not overshoot on M's stiffest direction.
+    Per step the error (20) of the mode with eigenvalue lambda of M is multiplied by
+    1 - dt / (l lambda): l >= dt / lambda_min keeps every factor in [0, 1) (no sign alternation;
+    the step is unstable below dt / (2 lambda_min)). A smaller l shortens the lag of (20),
+    w~ = -l M w_e', which the rounded triangle's corners (w_e' about 1000 N m/s at 150 N) make
+    the largest error of the observer (README, seed 002)."""
+    lam_min = min(mass_matrix_eigs(q1, q2)[0] for fd in FORCES_N
+                  for q1, q2 in path_joints(task, fd))
+    return dt / lam_min
+
+
+def fit_residual_N(task, fd, harmonics, samples=512, evaluate=2048):
+    """The truncated Fourier series (11)-(13) of q_i0 with `harmonics` terms, tracked exactly:
+    the force it would add, K_e |n . (p(fit) - p_d)|, mean and max over the period [N]."""
+    q = path_joints(task, fd, samples)
+    u = np.arange(evaluate) / evaluate
+    fit = np.zeros((evaluate, 2))
+    for i in range(2):
+        c = np.fft.rfft(q[:, i]) / samples
+        fit[:, i] = c[0].real
+        for j in range(1, harmonics + 1):
+            fit[:, i] += 2 * (c[j].real * np.cos(2 * math.pi * j * u) -
+                              c[j].imag * np.sin(2 * math.pi * j * u))
+    dev = []
+    for k in range(evaluate):
+        p, n = path_point(task, u[k], fd)
+        a, b = fit[k]
+        tip = np.array([L1 * math.cos(a) + L2 * math.cos(a + b),
+                        L1 * math.sin(a) + L2 * math.sin(a + b)])
+        dev.append(abs(float(np.dot(tip - p, n))))
+    dev = TASK_STIFFNESS * np.array(dev)
+    return float(np.mean(dev)), float(np.max(dev))
+
+
 def scenario_sets(task):
     shape, cx, cy, size, lam, travel = TASKS[task]
     kz, kg, kd, cd = GAINS[task]
@@ -117,6 +248,10 @@ def scenario_sets(task):
         "task.stiffness=10000", "task.contact_force_N=100", "task.elbow=%d" % ELBOW,
         "controller.kz=%g" % (100 * kz), "controller.kg=%g" % kg, "controller.pd=%g" % (40 * kd),
         "controller.dd=%g" % cd, "controller.cpg.harmonics=%d" % HARMONICS[task],
+        "controller.ell0=%.4g" % observer_gain_rule(task),
+        "controller.cost.lambda=%.12g" % COST_LAMBDA,
+        "controller.cost.window=%d" % COST_WINDOW,
+        "controller.es.omega=%.6g" % ES_OMEGA, "controller.es.phase=%.6g" % ES_PHASE,
     ]
     return tuple(s)
 
