@@ -48,3 +48,12 @@ add_test(NAME bench.hexapod
           --benchmark_out=${CMAKE_CURRENT_BINARY_DIR}/bench_hexapod.json
           --benchmark_out_format=json)
 set_tests_properties(bench.hexapod PROPERTIES LABELS bench TIMEOUT 300)
+
+# The identification of p_hat against the plant's inverse dynamics (identification.hpp): prints
+# the identified vector and checks the firmware's committed default against it.
+if(TARGET hexapod_mechanics)
+  mc_add_gtest(NAME hexapod_identification_test
+    SOURCES identification_test.cpp
+    LIBS fw_hexapod_control hexapod_mechanics
+    LABELS unit hexapod)
+endif()

@@ -69,14 +69,21 @@ constexpr hal::ParamSpec kParams[] = {
     {"controller.ff_rigid_scale", "1", 1.0, 0, 10, false,
      "scale on the 10 rigid-body parameters p_hat of the feedforward"},
     {"controller.rho_scale", "1", 1.0, 0, 100, false, "scale on Table 2's rho_k (P-SM, P-SM')"},
-    {"controller.eps_scale", "1", 6.0, 1e-3, 1000, false,
-     "scale on Table 2's epsilon_k (6: the boundary layers widened for the one-period bus "
-     "latency; 1: Table 2, which oscillates over the bus)"},
+    {"controller.eps_scale", "1", 1.0, 1e-3, 1000, false,
+     "scale on Table 2's epsilon_k (1: Table 2, stable over the bus with the latency "
+     "compensation; without it, controller.latency_periods = 0, P-SM needs about 6)"},
     {"controller.kis_scale", "1", 1.0, 0, 1e6, false,
      "scale on Table 2's K_I,k taken as printed (1000: the column read as thousands)"},
     {"controller.prime_ki_factor", "1", 100, 0, 1e6, false, "P-SM': K_I multiplied by this"},
     {"controller.prime_eps_divisor", "1", 4, 1e-3, 1000, false, "P-SM': epsilon divided by this"},
     {"controller.force_limit_N", "N", 300, 1, 2000, false, "commanded force clamp per strut"},
+    {"controller.latency_periods", "count", 1, 0, 8, false,
+     "periods between a measurement and the interval in which its command acts (over the bus: 1, "
+     "latched at the next SYNC); the laws evaluate the desired motion there and predict the "
+     "strut state over it (0: no compensation, the seed's convention)"},
+    {"controller.latency_prediction", "1", 1, 0, 1, false,
+     "prediction over the latency: 1 the law's velocity estimate plus the in-flight commands "
+     "through the nominal mass matrix, 0 the velocity estimate (observer (16) propagated) only"},
     {"task.kind", "1", 0, 0, 2, true, "0 circle, 1 square, 2 square-offset"},
     {"task.circle_diameter_m", "m", 0.02, 0, 0.2, false, "circle diameter (Fig. 3: 20 mm)"},
     {"task.circle_frequency_hz", "Hz", 8.3, 0, 30, false, "circle revolutions per second"},
@@ -89,6 +96,10 @@ constexpr hal::ParamSpec kParams[] = {
      "square-offset: the reference is shifted by this from the home-based square"},
     {"task.offset_y_m", "m", 0.004, -0.05, 0.05, false, "square-offset: y shift"},
     {"task.offset_z_m", "m", 0.003, -0.05, 0.05, false, "square-offset: z shift"},
+    {"model.p_hat_identified", "bool", 1, 0, 1, false,
+     "1: the feedforward's 10 rigid-body parameters p_hat are the identified ones "
+     "(models::hexapod::kIdentifiedRigidParams, tests/hexapod/identification.hpp); 0: computed "
+     "from the mass keys below with the struts lumped"},
     {"model.r_b", "m", 0.30, 0.01, 5, false, "base joint radius"},
     {"model.r_p", "m", 0.12, 0.01, 5, false, "platform joint radius"},
     {"model.z_home", "m", 0.45, 0.05, 5, false, "home height of the platform frame"},
@@ -188,6 +199,10 @@ control::hexapod::LawGains gains(const hal::Platform& p) {
   g.prime_ki_factor = p.param("controller.prime_ki_factor");
   g.prime_eps_divisor = p.param("controller.prime_eps_divisor");
   g.force_limit = p.param("controller.force_limit_N");
+  g.latency_periods = static_cast<int>(p.param("controller.latency_periods"));
+  g.latency_prediction = p.param("controller.latency_prediction") != 0.0
+                             ? control::hexapod::LatencyPrediction::kModel
+                             : control::hexapod::LatencyPrediction::kObserver;
   return g;
 }
 
@@ -219,7 +234,13 @@ control::hexapod::NominalModel nominal_model(const hal::Platform& p) {
   m.slider_it = p.param("model.slider_it");
   control::hexapod::NominalModel n;
   n.kin = models::hexapod::make_kinematics(geo);
-  n.p_hat = p.param("controller.ff_rigid_scale") * models::hexapod::rigid_parameters(m, n.kin);
+  models::hexapod::RigidParams p_hat = models::hexapod::rigid_parameters(m, n.kin);
+  if (p.param("model.p_hat_identified") != 0.0) {
+    for (int i = 0; i < models::hexapod::kRigidParams; ++i) {
+      p_hat(i) = models::hexapod::kIdentifiedRigidParams[static_cast<std::size_t>(i)];
+    }
+  }
+  n.p_hat = p.param("controller.ff_rigid_scale") * p_hat;
   n.pf_bar = p.param("controller.ff_friction_scale") * models::hexapod::friction_parameters(f);
   return n;
 }

@@ -140,6 +140,16 @@ struct Evaluation {
   bool valid = false;  ///< false when K is (near) singular or a strut is degenerate
 };
 
+/// The 10 rigid-body parameters identified against the machine (the image's default p_hat,
+/// model.p_hat_identified = 1): least squares of A(x, v, a) against the actuator forces of the
+/// simulated machine (plant_sim/hexapod_plant's inverse dynamics, noise-free) along a periodic
+/// exciting trajectory, Table 1's friction subtracted. Method, trajectory and the check that
+/// these numbers are its result: tests/hexapod/identification.hpp and identification_test.cpp.
+/// Order as RigidParams: m, m c_x, m c_y, m c_z, I_xx, I_xy, I_xz, I_yy, I_yz, I_zz (in P).
+inline constexpr std::array<double, kRigidParams> kIdentifiedRigidParams = {
+    7.574057362,      -0.0002065327939, -0.001533328195, -0.04983710626, 0.07605300722,
+    -0.0007027315545, -0.0005646509868, 0.07758112838,   0.001465964398, 0.123226848};
+
 [[nodiscard]] Kinematics make_kinematics(const Geometry& g);
 /// Rotation Rz(yaw) Ry(pitch) Rx(roll).
 [[nodiscard]] Mat3 rotation_zyx(double yaw, double pitch, double roll);
