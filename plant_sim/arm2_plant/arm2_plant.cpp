@@ -49,14 +49,7 @@ class Arm2 final : public plant_process::Robot {
   }
 
   void configure_drives(plant::DriveNodeConfig& d) const override {
-    for (std::size_t i = 0; i < kAxes; ++i) {
-      plant::DriveAxisConfig a;
-      a.node = static_cast<std::uint8_t>(i + 1);
-      a.effort_limit = cfg_.effort_limit;
-      a.watchdog_cycles = cfg_.watchdog_cycles;
-      a.state_machine.quick_stop_cycles = cfg_.quick_stop_cycles;
-      d.axes.push_back(a);
-    }
+    plant_process::add_axes(d, cfg_, kAxes, cfg_.effort_limit);
   }
   [[nodiscard]] const char* devices() const override { return "drives 1 and 2"; }
   [[nodiscard]] const char* header() const override { return header_.c_str(); }

@@ -84,16 +84,11 @@ const hal::ParamSpec kParams[] = {
     {"plant.q1_0", "rad", -kPi / 2, -10.0, 10.0, false,
      "initial angle of link 1 from the horizontal (-pi/2: hanging down)"},
     {"plant.q2_0", "rad", 0.0, -10.0, 10.0, false, "initial angle of link 2 relative to link 1"},
-    {"plant.dt", "s", 1e-4, 1e-6, 1e-3, false,
-     "largest integration step (RK4; the period is split into equal steps)"},
-    {"plant.period_s", "s", 0.001, 1e-4, 0.1, false, "control period T (SYNC period)"},
-    {"plant.command_deadline_s", "s", 0.0008, 0.0, 0.1, false,
-     "lockstep, timing model on: commands on the bus later than this after SYNC are late "
-     "(default 0.8 T)"},
-    {"plant.lockstep_guard_s", "s", 2.0, 0.001, 3600.0, false,
-     "lockstep: wall-clock wait for the commands of a cycle before it counts as missed"},
-    {"plant.boot_guard_s", "s", 10.0, 0.01, 3600.0, false,
-     "wall-clock wait for NMT start (and in real time for the first SYNC after it)"},
+    plant_process::params::dt(1e-4),
+    plant_process::params::period(0.001),
+    plant_process::params::command_deadline(0.0008),
+    plant_process::params::lockstep_guard(),
+    plant_process::params::boot_guard(),
     {"drive.effort_limit", "N*m", 20.0, 0.0, 1000.0, false, "torque limit of each drive"},
     {"drive.torque_time_constant_s", "s", 0.0005, 0.0, 1.0, false,
      "first-order torque response time constant (0: ideal)"},
@@ -101,13 +96,10 @@ const hal::ParamSpec kParams[] = {
      "encoder resolution: 2^bits counts per revolution"},
     {"drive.position_noise_rad", "rad", 0.0, 0.0, 1.0, false,
      "std of the seeded Gaussian noise on the measured position"},
-    {"drive.watchdog_cycles", "count", 10, 1, 100000, true,
-     "cycles without a valid command before an enabled drive faults"},
-    {"drive.quick_stop_cycles", "count", 10, 0, 100000, true, "quick stop ramp length"},
-    {"drive.fd_feedback", "bool", 0, 0, 1, true,
-     "1: one CAN FD feedback frame per drive (0x380+n) instead of two classical ones"},
-    {"drive.heartbeat_pacing", "bool", 0, 0, 1, true,
-     "1: once cycling, the drives' heartbeats one per cycle after the commands (not all at once)"},
+    plant_process::params::watchdog_cycles(),
+    plant_process::params::quick_stop_cycles(),
+    plant_process::params::fd_feedback(false),
+    plant_process::params::heartbeat_pacing(),
     // Links that are not uniform rods (seed 002's arm); 0 keeps the uniform-rod value.
     {"plant.lc1", "m", 0.0, 0.0, 10.0, false,
      "joint 1 to the centre of mass of link 1 (0: l1 / 2, uniform rod)"},
@@ -146,7 +138,6 @@ int main(int argc, char** argv) {
 
   arm2_plant::Config cfg;
   cli.fill(cfg);
-  cfg.heartbeat_pacing = p("drive.heartbeat_pacing") != 0.0;
   cfg.arm =
       plant::Arm2Params::uniform_rods(p("plant.m1"), p("plant.m2"), p("plant.l1"), p("plant.l2"));
   if (p("plant.lc1") > 0.0) cfg.arm.lc1 = p("plant.lc1");

@@ -50,15 +50,10 @@ class Lwr final : public plant_process::Robot {
   }
 
   void configure_drives(plant::DriveNodeConfig& d) const override {
-    for (std::size_t i = 0; i < kAxes; ++i) {
-      plant::DriveAxisConfig a;
-      a.node = static_cast<std::uint8_t>(i + 1);
-      a.effort_limit =
-          i < 2 ? cfg_.effort_limit : (i < 5 ? cfg_.effort_limit_middle : cfg_.effort_limit_wrist);
-      a.watchdog_cycles = cfg_.watchdog_cycles;
-      a.state_machine.quick_stop_cycles = cfg_.quick_stop_cycles;
-      d.axes.push_back(a);
-    }
+    // joints 1, 2; 3, 4, 5; 6, 7
+    plant_process::add_axes(d, cfg_, 2, cfg_.effort_limit, 1);
+    plant_process::add_axes(d, cfg_, 3, cfg_.effort_limit_middle, 3);
+    plant_process::add_axes(d, cfg_, 2, cfg_.effort_limit_wrist, 6);
   }
   [[nodiscard]] const char* devices() const override { return "drives 1..7 and the F/T sensor"; }
   [[nodiscard]] const char* header() const override { return kHeader; }

@@ -65,16 +65,11 @@ const hal::ParamSpec kParams[] = {
     {"plant.friction_scale", "1", 1.0, 0.0, 100.0, false,
      "factor on the viscous and Coulomb friction of every joint (lwr_dynamics.hpp)"},
     {"plant.friction_vel", "rad/s", 0.02, 1e-4, 10.0, false, "tanh smoothing of Coulomb friction"},
-    {"plant.dt", "s", 1e-4, 1e-6, 1e-3, false,
-     "largest integration step (RK4; the period is split into equal steps)"},
-    {"plant.period_s", "s", 0.001, 1e-4, 0.1, false, "control period T (SYNC period)"},
-    {"plant.command_deadline_s", "s", 0.0008, 0.0, 0.1, false,
-     "lockstep, timing model on: commands on the bus later than this after SYNC are late "
-     "(default 0.8 T)"},
-    {"plant.lockstep_guard_s", "s", 2.0, 0.001, 3600.0, false,
-     "lockstep: wall-clock wait for the commands of a cycle before it counts as missed"},
-    {"plant.boot_guard_s", "s", 10.0, 0.01, 3600.0, false,
-     "wall-clock wait for NMT start (and in real time for the first SYNC after it)"},
+    plant_process::params::dt(1e-4),
+    plant_process::params::period(0.001),
+    plant_process::params::command_deadline(0.0008),
+    plant_process::params::lockstep_guard(),
+    plant_process::params::boot_guard(),
     {"drive.effort_limit", "N*m", 176.0, 0.0, 1000.0, false, "torque limit, joints 1 and 2"},
     {"drive.effort_limit_middle", "N*m", 100.0, 0.0, 1000.0, false, "torque limit, joints 3, 4, 5"},
     {"drive.effort_limit_wrist", "N*m", 38.0, 0.0, 1000.0, false, "torque limit, joints 6, 7"},
@@ -84,13 +79,10 @@ const hal::ParamSpec kParams[] = {
      "encoder resolution: 2^bits counts per revolution"},
     {"drive.position_noise_rad", "rad", 0.0, 0.0, 1.0, false,
      "std of the seeded Gaussian noise on the measured position"},
-    {"drive.watchdog_cycles", "count", 10, 1, 100000, true,
-     "cycles without a valid command before an enabled drive faults"},
-    {"drive.quick_stop_cycles", "count", 10, 0, 100000, true, "quick stop ramp length"},
-    {"drive.fd_feedback", "bool", 1, 0, 1, true,
-     "1: one CAN FD feedback frame per drive (0x380+n) instead of two classical ones"},
-    {"drive.heartbeat_pacing", "bool", 0, 0, 1, true,
-     "1: once cycling, the drives' heartbeats one per cycle after the commands (not all at once)"},
+    plant_process::params::watchdog_cycles(),
+    plant_process::params::quick_stop_cycles(),
+    plant_process::params::fd_feedback(true),
+    plant_process::params::heartbeat_pacing(),
     {"ft.noise_force", "N", 0.05, 0.0, 100.0, false, "F/T sensor noise std per force component"},
     {"ft.noise_torque", "N*m", 0.002, 0.0, 10.0, false,
      "F/T sensor noise std per torque component"},
@@ -134,7 +126,6 @@ int main(int argc, char** argv) {
 
   lwr_plant::Config cfg;
   cli.fill(cfg);
-  cfg.heartbeat_pacing = p("drive.heartbeat_pacing") != 0.0;
   const auto task = static_cast<int>(p("plant.task"));
   cfg.arm.tool = Eigen::Vector3d(p("plant.tool_x"), p("plant.tool_y"), p("plant.tool_z"));
   cfg.arm.tool_mass = p("plant.tool_mass");

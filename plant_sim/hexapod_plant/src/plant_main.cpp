@@ -99,16 +99,11 @@ const hal::ParamSpec kParams[] = {
     {"plant.dpitch0", "rad", 0.0, -0.5, 0.5, false, "initial pitch"},
     {"plant.droll0", "rad", 0.0, -0.5, 0.5, false, "initial roll"},
     // Integration and timing.
-    {"plant.dt", "s", 2.5e-5, 1e-6, 1e-3, false,
-     "largest integration step (RK4; the period is split into equal steps)"},
-    {"plant.period_s", "s", 0.0005, 1e-4, 0.1, false, "control period T (SYNC period)"},
-    {"plant.command_deadline_s", "s", 0.0004, 0.0, 0.1, false,
-     "lockstep, timing model on: commands on the bus later than this after SYNC are late "
-     "(default 0.8 T)"},
-    {"plant.lockstep_guard_s", "s", 2.0, 0.001, 3600.0, false,
-     "lockstep: wall-clock wait for the commands of a cycle before it counts as missed"},
-    {"plant.boot_guard_s", "s", 10.0, 0.01, 3600.0, false,
-     "wall-clock wait for NMT start (and in real time for the first SYNC after it)"},
+    plant_process::params::dt(2.5e-5),
+    plant_process::params::period(0.0005),
+    plant_process::params::command_deadline(0.0004),
+    plant_process::params::lockstep_guard(),
+    plant_process::params::boot_guard(),
     // Drives.
     {"drive.effort_limit", "N", 300.0, 0.0, 10000.0, false,
      "force limit of each drive (contract 230 N peak, raised to 300 N: feedback headroom)"},
@@ -118,11 +113,9 @@ const hal::ParamSpec kParams[] = {
      "std of the seeded Gaussian noise of the Hall sensors"},
     {"drive.position_resolution_m", "m", 1e-6, 0.0, 0.001, false,
      "Hall-sensor quantisation step (0: none)"},
-    {"drive.watchdog_cycles", "count", 10, 1, 100000, true,
-     "cycles without a valid command before an enabled drive faults"},
-    {"drive.quick_stop_cycles", "count", 10, 0, 100000, true, "quick stop ramp length"},
-    {"drive.fd_feedback", "bool", 1, 0, 1, true,
-     "1: one CAN FD feedback frame per drive (0x380+n) instead of two classical ones"},
+    plant_process::params::watchdog_cycles(),
+    plant_process::params::quick_stop_cycles(),
+    plant_process::params::fd_feedback(true),
 };
 
 }  // namespace

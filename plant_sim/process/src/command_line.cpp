@@ -168,6 +168,9 @@ void CommandLine::fill(LoopConfig& c) const {
   c.watchdog_cycles = static_cast<std::uint32_t>(value("drive.watchdog_cycles"));
   c.quick_stop_cycles = static_cast<std::uint32_t>(value("drive.quick_stop_cycles"));
   c.fd_feedback = value("drive.fd_feedback") != 0.0;
+  if (hal::find_param(spec_.params, "drive.heartbeat_pacing") >= 0) {
+    c.heartbeat_pacing = value("drive.heartbeat_pacing") != 0.0;
+  }
 }
 
 int CommandLine::run(const std::function<int(Session&)>& body, const Stats& stats,

@@ -686,6 +686,18 @@ class Plant final : public Loop {
 
 }  // namespace
 
+void add_axes(plant::DriveNodeConfig& drives, const LoopConfig& config, std::size_t count,
+              double effort_limit, std::uint8_t first_node) {
+  for (std::size_t i = 0; i < count; ++i) {
+    plant::DriveAxisConfig a;
+    a.node = static_cast<std::uint8_t>(first_node + i);
+    a.effort_limit = effort_limit;
+    a.watchdog_cycles = config.watchdog_cycles;
+    a.state_machine.quick_stop_cycles = config.quick_stop_cycles;
+    drives.axes.push_back(a);
+  }
+}
+
 int run(const LoopConfig& config, Robot& robot, hal_linux::BusSelection& bus, hal::LogSink& log,
         std::FILE* ground_truth, const std::atomic<bool>& stop, Stats& stats) {
   Plant p(config, robot, bus, log, ground_truth, stop, stats);

@@ -48,6 +48,83 @@
 
 namespace plant_process {
 
+/// The rows of the keys every plant has (CommandLine::fill() reads them), with the process's
+/// defaults; the tables place them where they list them.
+namespace params {
+constexpr hal::ParamSpec dt(double default_s) {
+  return {"plant.dt",
+          "s",
+          default_s,
+          1e-6,
+          1e-3,
+          false,
+          "largest integration step (RK4; the period is split into equal steps)"};
+}
+constexpr hal::ParamSpec period(double default_s) {
+  return {"plant.period_s", "s", default_s, 1e-4, 0.1, false, "control period T (SYNC period)"};
+}
+constexpr hal::ParamSpec command_deadline(double default_s) {
+  return {"plant.command_deadline_s",
+          "s",
+          default_s,
+          0.0,
+          0.1,
+          false,
+          "lockstep, timing model on: commands on the bus later than this after SYNC are late "
+          "(default 0.8 T)"};
+}
+constexpr hal::ParamSpec lockstep_guard() {
+  return {"plant.lockstep_guard_s",
+          "s",
+          2.0,
+          0.001,
+          3600.0,
+          false,
+          "lockstep: wall-clock wait for the commands of a cycle before it counts as missed"};
+}
+constexpr hal::ParamSpec boot_guard() {
+  return {"plant.boot_guard_s",
+          "s",
+          10.0,
+          0.01,
+          3600.0,
+          false,
+          "wall-clock wait for NMT start (and in real time for the first SYNC after it)"};
+}
+constexpr hal::ParamSpec watchdog_cycles() {
+  return {"drive.watchdog_cycles",
+          "count",
+          10,
+          1,
+          100000,
+          true,
+          "cycles without a valid command before an enabled drive faults"};
+}
+constexpr hal::ParamSpec quick_stop_cycles() {
+  return {"drive.quick_stop_cycles", "count", 10, 0, 100000, true, "quick stop ramp length"};
+}
+constexpr hal::ParamSpec fd_feedback(bool on) {
+  return {"drive.fd_feedback",
+          "bool",
+          on ? 1.0 : 0.0,
+          0,
+          1,
+          true,
+          "1: one CAN FD feedback frame per drive (0x380+n) instead of two classical ones"};
+}
+/// LoopConfig::heartbeat_pacing as a key (CommandLine::fill() reads it where the table has it).
+constexpr hal::ParamSpec heartbeat_pacing() {
+  return {"drive.heartbeat_pacing",
+          "bool",
+          0,
+          0,
+          1,
+          true,
+          "1: once cycling, the drives' heartbeats one per cycle after the commands (not all at "
+          "once)"};
+}
+}  // namespace params
+
 /// The process: its name (message prefix, log name) and parameter table.
 struct ProcessSpec {
   const char* name;                        ///< "arm2-plant"
@@ -73,7 +150,8 @@ class CommandLine {
 
   /// The command line and the shared keys into `c` (plant.dt, plant.period_s,
   /// plant.command_deadline_s, plant.lockstep_guard_s, plant.boot_guard_s,
-  /// drive.watchdog_cycles, drive.quick_stop_cycles, drive.fd_feedback).
+  /// drive.watchdog_cycles, drive.quick_stop_cycles, drive.fd_feedback and, where the table has
+  /// it, drive.heartbeat_pacing).
   void fill(LoopConfig& c) const;
 
   /// "NAME: <message>" on stderr; returns 2 (for `return cli.error(...)`).

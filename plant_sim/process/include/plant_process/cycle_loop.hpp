@@ -184,6 +184,11 @@ class Robot {
                           std::size_t size) const = 0;
 };
 
+/// Appends `count` axes (nodes first_node, first_node + 1, ...) with `effort_limit` and the
+/// loop's watchdog and quick stop to `drives` (for Robot::configure_drives()).
+void add_axes(plant::DriveNodeConfig& drives, const LoopConfig& config, std::size_t count,
+              double effort_limit, std::uint8_t first_node = 1);
+
 /// One plant process life on an open bus. `ground_truth` (may be null) gets the CSV header and
 /// one row per cycle. Returns the process exit status (0 ok, 1 fault, 2 the robot refused the
 /// bus); `stats` is filled in every case.
