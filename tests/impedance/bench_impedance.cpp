@@ -44,6 +44,20 @@ void BM_ImpedanceFixed(benchmark::State& st) {
   static ImpedanceEsController law(ImpedanceParams{}, ImpedanceEsController::Mode::kFixed);
   run(st, law);
 }
+/// The triangle scenario's reference: 48 harmonics per joint (the CPG's step and output grow
+/// with N; the rest of the step does not).
+ImpedanceParams triangle_params() {
+  ImpedanceParams p;
+  p.task.shape = TaskShape::kTriangle;
+  p.task.corner_radius = 0.05;
+  p.harmonics = 48;
+  p.ell0 = 0.00112;
+  return p;
+}
+void BM_ImpedanceEsTriangle48(benchmark::State& st) {
+  static ImpedanceEsController law(triangle_params(), ImpedanceEsController::Mode::kEs);
+  run(st, law);
+}
 void BM_TorqueImpedance(benchmark::State& st) {
   static ForceMeasurement fm{20.0, -40.0, 1};
   static TorqueImpedanceController law(ImpedanceParams{}, &fm);
@@ -54,5 +68,6 @@ void BM_TorqueImpedance(benchmark::State& st) {
 
 BENCHMARK(BM_ImpedanceEs);
 BENCHMARK(BM_ImpedanceFixed);
+BENCHMARK(BM_ImpedanceEsTriangle48);
 BENCHMARK(BM_TorqueImpedance);
 BENCHMARK_MAIN();
