@@ -19,10 +19,11 @@ target_compile_definitions(hexapod_plant_process_test PRIVATE
 # with the four controllers each, on the plant process and firmware image of this build tree.
 # One CTest test per case of hil_hexapod_test.py; run folders below the build tree. About 100 s
 # of wall time together. The seed's claims are hard checks (--claims) where the firmware's
-# default tuning reproduces them today: the square. On the circle CF-FF beats P-FF, and P-SM' is
-# unstable with the bus's one-period command latency, so the circle and offset cases check
-# everything else and print the claims with their numbers (hil_hexapod_test.py --claims turns
-# them into checks; the seed 003 section of the README lists what does not hold yet).
+# defaults (latency compensation, identified p_hat, Table 2's boundary layers) reproduce them:
+# the circle's and the square's ordering RMS(cf-ff) > RMS(p-ff) > RMS(p-sm). The offset case
+# checks everything else and prints its claim with the numbers: P-SM' (Table 2's epsilon / 4)
+# oscillates with the bus's command latency even compensated, so it overshoots more than P-SM
+# (the seed 003 section of the README; hil_hexapod_test.py --claims offset turns it into a check).
 set(_hex_test ${CMAKE_CURRENT_SOURCE_DIR}/hil_hexapod_test.py)
 set(_hex_bins
   ${PROJECT_BINARY_DIR}/plant_sim/hexapod_plant/hexapod-plant
@@ -32,7 +33,7 @@ set(_hex_bins
 # name case extra-argument
 set(_hex_cases
   "square square --claims"
-  "circle circle -"
+  "circle circle --claims"
   "offset offset -")
 foreach(c IN LISTS _hex_cases)
   separate_arguments(c)
