@@ -48,14 +48,15 @@ PLANT_COLUMNS = (["cycle", "t_s", "x", "y", "z", "yaw", "pitch", "roll", "vx", "
                   for j in range(1, N + 1)] +
                  ["x_fk", "y_fk", "z_fk"] + ["state%d" % j for j in range(1, N + 1)])
 
+# The first is the scenarios' default (tools/hil run hexapod-circle: p-sm, the proposed law).
 CONTROLLERS = (
+    config.Controller("p-sm", "P-FF plus the sliding-mode friction correction (36)-(38), Table 2 "
+                      "rho, epsilon, K_I", ("controller.law=2",)),
+    config.Controller("p-ff", "passivity-based (15)-(17): desired-dynamics feedforward, K_D (s1 - "
+                      "s2) with the Berghuis-Nijmeijer velocity observer", ("controller.law=1",)),
     config.Controller("cf-ff", "computed-force feedforward + PID on the actuator errors with the "
                       "differentiated velocity (Table 2: K_P 38000, k_I 85000, K_D 1000)",
                       ("controller.law=0",)),
-    config.Controller("p-ff", "passivity-based (15)-(17): desired-dynamics feedforward, K_D (s1 - "
-                      "s2) with the Berghuis-Nijmeijer velocity observer", ("controller.law=1",)),
-    config.Controller("p-sm", "P-FF plus the sliding-mode friction correction (36)-(38), Table 2 "
-                      "rho, epsilon, K_I", ("controller.law=2",)),
     config.Controller("p-sm-prime", "P-SM retuned for large initial errors (P-SM')",
                       ("controller.law=3",)),
 )
