@@ -248,13 +248,19 @@ def _plots(d, title):
             ax.grid(True, lw=0.3)
             ax.set_xlabel("x [mm]")
             ax.set_ylabel("y [mm]")
-        # zoom: the corner of largest x and y (square) / the top of the circle
-        cx, cy = xr.max(), yr.max()
-        a2.set_xlim(1e3 * cx - 2.0, 1e3 * cx + 0.5)
-        a2.set_ylim(1e3 * cy - 2.0, 1e3 * cy + 0.5)
+        # zoom: the corner of largest x and y (square) / the top of the circle (Fig. 9)
+        if "circle" in d.scenario.name:
+            top = int(np.argmax(yr))
+            cx, cy = xr[top], yr[top]
+            a2.set_xlim(1e3 * cx - 1.25, 1e3 * cx + 1.25)
+            a2.set_ylim(1e3 * cy - 0.4, 1e3 * cy + 0.15)
+        else:
+            cx, cy = xr.max(), yr.max()
+            a2.set_xlim(1e3 * cx - 2.0, 1e3 * cx + 0.5)
+            a2.set_ylim(1e3 * cy - 2.0, 1e3 * cy + 0.5)
         a1.legend(fontsize=8)
         a1.set_title(title + ": path")
-        a2.set_title("corner (zoom)")
+        a2.set_title("top of the circle (zoom)" if "circle" in d.scenario.name else "corner (zoom)")
         out.append(hp._save(fig, pdir, "cartesian_path.png"))
 
     # forces
