@@ -11,6 +11,8 @@
 // Exit status 0 only for a clean run.
 #include "arm2_impedance_firmware.hpp"
 
+#include "runtime/image_params.hpp"
+
 #include <numbers>
 
 namespace arm2_impedance {
@@ -21,29 +23,10 @@ constexpr double kPi = std::numbers::pi;
 
 // Defaults: Case 1 (circle) in the units of control/impedance/impedance_laws.hpp; the scenarios
 // set the other cases' gains.
-constexpr hal::ParamSpec kParams[] = {
-    {"runtime.mode", "1", 1, 0, 1, true, "0 realtime (firmware sends SYNC), 1 lockstep (plant)"},
-    {"runtime.period_us", "us", 1000, 250, 100'000, true, "control period T"},
-    {"runtime.run_cycles", "count", 5000, 0, 1'000'000'000, true,
-     "cycles in RUN after all drives are enabled"},
-    {"runtime.budget_us", "us", 500, 1, 100'000, false, "compute-time budget per cycle"},
-    {"runtime.feedback_timeout_cycles", "count", 10, 1, 10'000, true,
-     "consecutive cycles without valid feedback of a drive before the safe stop"},
-    {"runtime.enable_timeout_cycles", "count", 2000, 1, 1'000'000, true,
-     "cycles a drive has to reach Operation enabled (and Switch on disabled at the end)"},
-    {"runtime.max_fault_resets", "count", 3, 0, 100, true,
-     "fault reset attempts per drive while enabling"},
-    {"runtime.boot_timeout_ms", "ms", 5000, 10, 600'000, true,
-     "wait for the boot-up message of every drive"},
-    {"runtime.sync_timeout_ms", "ms", 2000, 10, 600'000, true,
-     "lockstep: no SYNC (or feedback) from the plant within this wall time is a fault"},
-    {"runtime.heartbeat_timeout_ms", "ms", 500, 0, 60'000, true,
-     "heartbeat supervision of each drive from its first heartbeat (0: off)"},
-    {"runtime.flight_recorder_cycles", "count", static_cast<double>(kFlightRecorderCycles),
-     static_cast<double>(kFlightRecorderCycles), static_cast<double>(kFlightRecorderCycles), true,
-     "cycles kept by the flight recorder for the dump on a fault (compile-time constant)"},
-    {"runtime.packed_commands", "bool", 0, 0, 1, true,
-     "1: one PackedCommand CAN FD frame (0x120) for both drives instead of two Command frames"},
+constexpr runtime::RuntimeParamDefaults kRuntime{.flight_recorder_cycles =
+                                                     static_cast<double>(kFlightRecorderCycles)};
+
+constexpr hal::ParamSpec kOwnParams[] = {
     {"controller.law", "1", 0, 0, 2, true,
      "0 impedance-es (seed 002), 1 impedance-fixed (no extremum seeking), 2 torque-impedance"},
     {"controller.model.m1", "kg", 3.5, 0.01, 100, false, "nominal mass of link 1 (seed 002)"},
@@ -98,6 +81,8 @@ constexpr hal::ParamSpec kParams[] = {
     {"task.elbow", "1", -1, -1, 1, true, "sign of q2 in the inverse kinematics (-1 or 1)"},
 };
 
+constexpr auto kParams = runtime::join_params(runtime::runtime_param_specs(kRuntime), kOwnParams);
+
 double flight_storage[kFlightRecorderCycles * kRecordColumns];
 
 }  // namespace
@@ -105,22 +90,7 @@ double flight_storage[kFlightRecorderCycles * kRecordColumns];
 std::span<const hal::ParamSpec> param_specs() { return kParams; }
 
 runtime::ExecutiveConfig executive_config(const hal::Platform& p) {
-  runtime::ExecutiveConfig c;
-  c.axes = 2;
-  c.mode = p.param("runtime.mode") != 0.0 ? runtime::Mode::kLockstep : runtime::Mode::kRealtime;
-  c.period_ns = static_cast<std::int64_t>(p.param("runtime.period_us")) * 1000;
-  c.run_cycles = static_cast<std::uint64_t>(p.param("runtime.run_cycles"));
-  c.budget_ns = static_cast<std::int64_t>(p.param("runtime.budget_us") * 1000.0);
-  c.feedback_timeout_cycles =
-      static_cast<std::uint32_t>(p.param("runtime.feedback_timeout_cycles"));
-  c.enable_timeout_cycles = static_cast<std::uint32_t>(p.param("runtime.enable_timeout_cycles"));
-  c.max_fault_resets = static_cast<std::uint32_t>(p.param("runtime.max_fault_resets"));
-  c.boot_timeout_ns = static_cast<std::int64_t>(p.param("runtime.boot_timeout_ms")) * 1'000'000;
-  c.sync_timeout_ns = static_cast<std::int64_t>(p.param("runtime.sync_timeout_ms")) * 1'000'000;
-  c.heartbeat_timeout_ns =
-      static_cast<std::int64_t>(p.param("runtime.heartbeat_timeout_ms")) * 1'000'000;
-  c.packed_commands = p.param("runtime.packed_commands") != 0.0;
-  return c;
+  return runtime::executive_config_from_params(p, 2);
 }
 
 control::impedance::ImpedanceParams law_params(const hal::Platform& p) {
