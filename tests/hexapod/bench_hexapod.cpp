@@ -12,14 +12,16 @@ namespace {
 namespace hm = models::hexapod;
 using control::hexapod::Law;
 
-void run_updates(benchmark::State& state, Law law, control::hexapod::TaskKind kind) {
+void run_updates(benchmark::State& state, Law law, control::hexapod::TaskKind kind,
+                 int latency_periods = 0) {
   control::hexapod::NominalModel nom;
   nom.p_hat = hm::rigid_parameters(hm::MassModel{}, nom.kin);
   nom.pf_bar = 0.5 * hm::friction_parameters(hm::FrictionModel{});
   control::hexapod::TaskSpec spec;
   spec.kind = kind;
-  control::hexapod::HexapodController c(law, control::hexapod::LawGains{}, nom,
-                                        control::hexapod::HexapodTrajectory(spec));
+  control::hexapod::LawGains gains;
+  gains.latency_periods = latency_periods;
+  control::hexapod::HexapodController c(law, gains, nom, control::hexapod::HexapodTrajectory(spec));
   double q[6], qd[6] = {}, fb[6] = {}, effort[6] = {};
   bool fresh[6] = {true, true, true, true, true, true};
   double telemetry[runtime::kMaxTelemetry] = {};
@@ -52,6 +54,11 @@ void BM_PsmStepSquare(benchmark::State& s) {
   run_updates(s, Law::kPSm, control::hexapod::TaskKind::kSquare);
 }
 BENCHMARK(BM_PsmStepSquare);
+// with the latency compensation of the image (one period, in-flight commands through M_a)
+void BM_PsmStepCircleLatency1(benchmark::State& s) {
+  run_updates(s, Law::kPSm, control::hexapod::TaskKind::kCircle, 1);
+}
+BENCHMARK(BM_PsmStepCircleLatency1);
 void BM_PffStepCircle(benchmark::State& s) {
   run_updates(s, Law::kPFf, control::hexapod::TaskKind::kCircle);
 }
