@@ -27,7 +27,8 @@ endforeach()
 # M3 (double in software, as on the M4F), replays the committed vectors and must agree with the
 # host within its tolerance (exit status 0, the report line says PASS).
 foreach(preset cortex-m7 cortex-m4f cortex-m3)
-  foreach(law contour_index tn_normal computed_torque joint_pd virtual_constraint)
+  foreach(law contour_index tn_normal computed_torque joint_pd virtual_constraint hexapod_p_sm
+              hexapod_cf_ff impedance_es torque_impedance)
     mc_mcu_run_command(cmd ${preset} mcu_golden_${law})
     add_test(NAME mcu.${preset}.golden.${law} COMMAND ${cmd})
     set_tests_properties(mcu.${preset}.golden.${law} PROPERTIES LABELS "mcu" SKIP_RETURN_CODE 77
@@ -38,7 +39,7 @@ endforeach()
 # Golden vectors (firmware/apps/mcu_golden): the recorder, and target mcu-golden-update that
 # rewrites the committed vectors from a host closed-loop run of every law.
 add_executable(mcu_golden_gen golden_gen.cpp)
-target_link_libraries(mcu_golden_gen PRIVATE mcu_golden_cases mc_warnings)
+target_link_libraries(mcu_golden_gen PRIVATE mcu_golden_cases plant_mechanics mc_warnings)
 add_custom_target(mcu-golden-update
   COMMAND mcu_golden_gen --out ${PROJECT_SOURCE_DIR}/firmware/apps/mcu_golden/golden
   DEPENDS mcu_golden_gen
@@ -56,6 +57,19 @@ mc_add_gtest(NAME mcu_fixed_point_host_test
   SOURCES tangential_pd_q_test.cpp
   LIBS fw_fixed_control mcu_golden_cases
   LABELS unit mcu)
+# Fixed-point observer (16) and K_D (s1 - s2) of seed 003 against double (host: the committed
+# circle and square runs and 1 s of each in closed loop), and on the targets.
+mc_add_gtest(NAME mcu_hexapod_observer_q_test
+  SOURCES hexapod_observer_q_test.cpp
+  LIBS fw_fixed_control mcu_golden_cases
+  LABELS unit mcu)
+foreach(preset cortex-m3 cortex-m7 cortex-m4f)
+  mc_mcu_run_command(cmd ${preset} mcu_fixed_hexapod_observer)
+  add_test(NAME mcu.${preset}.fixed_point.hexapod_observer COMMAND ${cmd})
+  set_tests_properties(mcu.${preset}.fixed_point.hexapod_observer PROPERTIES LABELS "mcu"
+    SKIP_RETURN_CODE 77 TIMEOUT 600
+    PASS_REGULAR_EXPRESSION "fixed-point hexapod-observer [^\n]*: PASS.*exit status 0")
+endforeach()
 foreach(preset cortex-m3 cortex-m7 cortex-m4f)
   mc_mcu_run_command(cmd ${preset} mcu_fixed_tangential_pd)
   add_test(NAME mcu.${preset}.fixed_point.tangential_pd COMMAND ${cmd})

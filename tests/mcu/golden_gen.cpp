@@ -17,6 +17,15 @@
 //    moves along the cutting arc at 0.055 per second of sigma and wobbles by a few millimetres
 //    and about a degree; semi-implicit Euler at 10 kHz. The inputs are what matters for the
 //    replay: a realistic, non-trivial sequence of poses near the task.
+//  - seed 003 hexapod laws: the hexapod tests' simulated machine (tests/hexapod/sim_hexapod.hpp:
+//    the firmware's rigid model with Table 1's true friction, 5 substeps per 0.5 ms, Hall-like
+//    noisy and quantised lengths), 0.5 s from home; P-SM on the circle, CF-FF on the square.
+//    For the fixed-point observer check (firmware/apps/mcu_fixed_point) the P-SM runs on the
+//    circle and on the square give per step q (6), q_d (6) -> u_a = -K_D (s1 - s2) (6).
+//  - seed 002 impedance laws: the impedance tests' loop (tests/impedance/sim_arm.hpp: the plant's
+//    own 2-link mechanics with seed 002's arm, 0.4 kg extra on link 2 and friction, 10 kHz RK4,
+//    the compliant cylinder of Case 1, encoder-quantised positions and difference-quotient
+//    velocities, the force sensor one cycle late), 1 s from 3 cm outside the surface.
 //  - the tangential PD of seed 000 (eq. (17)) for the fixed-point check: its inputs (eps_n,
 //    eps_t, their rates, gamma', gamma'') and its double output from 3 s (three turns) of the
 //    contour-index law on the circle.
@@ -30,6 +39,8 @@
 #include <Eigen/Dense>
 
 #include "../contour/true_arm.hpp"
+#include "../hexapod/sim_hexapod.hpp"
+#include "../impedance/sim_arm.hpp"
 #include "mcu_golden/golden_cases.hpp"
 
 namespace {
@@ -211,6 +222,94 @@ Recording record_virtual_constraint(std::size_t steps) {
   return r;
 }
 
+/// A hexapod case against the simulated hexapod from home at rest.
+template <typename Case>
+Recording record_hexapod(const char* law, const char* description, std::size_t steps) {
+  Recording r;
+  r.law = law;
+  r.description = description;
+  r.inputs = Case::kInputs;
+  r.outputs = Case::kOutputs;
+  Case c;
+  hexsim::SimHexapod sim;
+  for (std::size_t k = 0; k < steps; ++k) {
+    const models::hexapod::Vec6 qm = sim.measure();
+    double in[6];
+    double out[6];
+    for (int j = 0; j < 6; ++j) in[j] = qm(j);
+    c.step(k, in, out);
+    r.in.insert(r.in.end(), in, in + 6);
+    r.out.insert(r.out.end(), out, out + 6);
+    models::hexapod::Vec6 u;
+    for (int j = 0; j < 6; ++j) u(j) = out[j];
+    sim.step(u, mcu_golden::kHexapodPeriodS);
+  }
+  return r;
+}
+
+/// The P-SM run's observer inputs and K_D (s1 - s2) term for the fixed-point check.
+Recording record_hexapod_observer(const char* law, const char* description,
+                                  control::hexapod::TaskKind kind, std::size_t steps) {
+  Recording r;
+  r.law = law;
+  r.description = description;
+  r.inputs = 12;
+  r.outputs = 6;
+  control::hexapod::HexapodController c(
+      control::hexapod::Law::kPSm, mcu_golden::hexapod_gains(), mcu_golden::hexapod_nominal(),
+      control::hexapod::HexapodTrajectory(mcu_golden::hexapod_task(kind)));
+  mcu_golden::HexapodLawStep stepper(c);
+  hexsim::SimHexapod sim;
+  const double kd = c.gains().kd;
+  for (std::size_t k = 0; k < steps; ++k) {
+    const models::hexapod::Vec6 qm = sim.measure();
+    double in[6];
+    double out[6];
+    for (int j = 0; j < 6; ++j) in[j] = qm(j);
+    stepper(k, in, out);
+    for (int j = 0; j < 6; ++j) r.in.push_back(qm(j));
+    for (int j = 0; j < 6; ++j) r.in.push_back(c.desired().q(j));
+    for (int j = 0; j < 6; ++j) r.out.push_back(-kd * c.sigma()(j));
+    models::hexapod::Vec6 u;
+    for (int j = 0; j < 6; ++j) u(j) = out[j];
+    sim.step(u, mcu_golden::kHexapodPeriodS);
+  }
+  return r;
+}
+
+/// A seed 002 case in the impedance tests' loop (Case 1 cylinder, 100 N).
+template <typename Case>
+Recording record_impedance(const char* law, const char* description, double seconds) {
+  Recording r;
+  r.law = law;
+  r.description = description;
+  r.inputs = Case::kInputs;
+  r.outputs = Case::kOutputs;
+  Case c;
+  const control::impedance::ImpedanceParams p = mcu_golden::impedance_params();
+  const plant::Arm2Params arm = imptest::seed002_arm(0.4, true);
+  const imptest::Cylinder cyl;
+  const control::impedance::PathPoint start = control::impedance::task_point(p.task, 0.0);
+  Eigen::Vector2d q0;
+  control::impedance::inverse_kinematics<double>(p.model, Eigen::Vector2d(start.p + 0.03 * start.n),
+                                                 p.task.elbow, q0);
+  std::size_t k = 0;
+  auto law_fn = [&](const Eigen::Vector2d& q, const Eigen::Vector2d& qd, const Eigen::Vector2d& f) {
+    const double in[6] = {q[0], q[1], qd[0], qd[1], f[0], f[1]};
+    double out[2] = {0.0, 0.0};
+    c.step(k++, in, out);
+    r.in.insert(r.in.end(), in, in + Case::kInputs);
+    r.out.insert(r.out.end(), out, out + 2);
+    return Eigen::Vector2d(out[0], out[1]);
+  };
+  auto ref = [&]() { return c.law.reference().sample().q; };
+  const imptest::LoopResult lr =
+      imptest::run_loop(arm, cyl, q0, seconds, 0.5, p.task.contact_force, law_fn, ref);
+  std::printf("%s: tracking mean %.4f deg, force error mean %.2f N after 0.5 s, max |tau| %.1f\n",
+              law, lr.track_mean_deg, lr.force_mean_n, lr.max_tau);
+  return r;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -253,5 +352,35 @@ int main(int argc, char** argv) {
   }
   ok = ok && write(dir, record_virtual_constraint(500));
   ok = ok && write(dir, record_tangential_pd(3000));
+  ok = ok && write(dir, record_hexapod<mcu_golden::HexapodPsmCase>(
+                            "hexapod_p_sm",
+                            "seed 003 P-SM (36)-(38), circle, 0.5 s from home on the hexapod "
+                            "tests' simulated machine",
+                            1000));
+  ok = ok && write(dir, record_hexapod<mcu_golden::HexapodCfffCase>(
+                            "hexapod_cf_ff",
+                            "seed 003 CF-FF, square, 0.5 s from home on the hexapod tests' "
+                            "simulated machine",
+                            1000));
+  ok = ok && write(dir, record_hexapod_observer(
+                            "hexapod_observer_circle",
+                            "seed 003 observer (16) and K_D (s1 - s2) of the P-SM run on the "
+                            "circle: q (6), q_d (6) -> -K_D (s1 - s2) (6), 0.5 s",
+                            control::hexapod::TaskKind::kCircle, 1000));
+  ok = ok && write(dir, record_hexapod_observer(
+                            "hexapod_observer_square",
+                            "seed 003 observer (16) and K_D (s1 - s2) of the P-SM run on the "
+                            "square: q (6), q_d (6) -> -K_D (s1 - s2) (6), 0.5 s",
+                            control::hexapod::TaskKind::kSquare, 1000));
+  ok = ok && write(dir, record_impedance<mcu_golden::ImpedanceEsCase>(
+                            "impedance_es",
+                            "seed 002 impedance law (21) with observer, ES (from 0.3 s) and CPG, "
+                            "Case 1 circle at 100 N, 1 s on the impedance tests' arm",
+                            1.0));
+  ok = ok && write(dir, record_impedance<mcu_golden::TorqueImpedanceCase>(
+                            "torque_impedance",
+                            "seed 002 torque-based impedance baseline, Case 1 circle at 100 N, "
+                            "1 s on the impedance tests' arm",
+                            1.0));
   return ok ? 0 : 1;
 }

@@ -15,8 +15,12 @@
 
 #include "golden/computed_torque.inc"
 #include "golden/contour_index.inc"
+#include "golden/hexapod_cf_ff.inc"
+#include "golden/hexapod_p_sm.inc"
+#include "golden/impedance_es.inc"
 #include "golden/joint_pd.inc"
 #include "golden/tn_normal.inc"
+#include "golden/torque_impedance.inc"
 #include "golden/virtual_constraint.inc"
 
 namespace {
@@ -66,6 +70,26 @@ TEST(GoldenVectors, JointPdReproducedOnTheHost) {
 TEST(GoldenVectors, VirtualConstraintReproducedOnTheHost) {
   expect_reproduced<mcu_golden::VirtualConstraintCase>(
       v::virtual_constraint::kInput, v::virtual_constraint::kOutput, v::virtual_constraint::kSteps);
+}
+
+TEST(GoldenVectors, HexapodPsmReproducedOnTheHost) {
+  expect_reproduced<mcu_golden::HexapodPsmCase>(v::hexapod_p_sm::kInput, v::hexapod_p_sm::kOutput,
+                                                v::hexapod_p_sm::kSteps);
+}
+
+TEST(GoldenVectors, HexapodCfffReproducedOnTheHost) {
+  expect_reproduced<mcu_golden::HexapodCfffCase>(
+      v::hexapod_cf_ff::kInput, v::hexapod_cf_ff::kOutput, v::hexapod_cf_ff::kSteps);
+}
+
+TEST(GoldenVectors, ImpedanceEsReproducedOnTheHost) {
+  expect_reproduced<mcu_golden::ImpedanceEsCase>(v::impedance_es::kInput, v::impedance_es::kOutput,
+                                                 v::impedance_es::kSteps);
+}
+
+TEST(GoldenVectors, TorqueImpedanceReproducedOnTheHost) {
+  expect_reproduced<mcu_golden::TorqueImpedanceCase>(
+      v::torque_impedance::kInput, v::torque_impedance::kOutput, v::torque_impedance::kSteps);
 }
 
 TEST(GoldenVectors, ReplayCountsAnOutputOutsideTheTolerance) {
@@ -123,6 +147,56 @@ TEST(GoldenVectors, RecordedRunsAreClosedLoopMotions) {
     joint_travel += std::fabs(vc::kInput[(vc::kSteps - 1) * vc::kInputs + i] - vc::kInput[i]);
   }
   EXPECT_GT(joint_travel, 0.01);
+}
+
+TEST(GoldenVectors, Seed002And003RunsAreClosedLoopMotions) {
+  // Hexapod: the struts start at the home length (0.4-0.5 m) and follow the circle (P-SM) and
+  // the square (CF-FF): the lengths move by millimetres within the 0.5 s, the forces reach tens
+  // of newtons and stay inside the 300 N limit.
+  for (const auto* in : {v::hexapod_p_sm::kInput, v::hexapod_cf_ff::kInput}) {
+    double travel = 0.0;
+    for (int j = 0; j < 6; ++j) {
+      EXPECT_GT(in[j], 0.40);
+      EXPECT_LT(in[j], 0.50);
+      double lo = 1e9, hi = -1e9;
+      for (std::size_t k = 0; k < v::hexapod_p_sm::kSteps; ++k) {
+        lo = std::fmin(lo, in[k * 6 + j]);
+        hi = std::fmax(hi, in[k * 6 + j]);
+      }
+      travel = std::fmax(travel, hi - lo);
+    }
+    EXPECT_GT(travel, 2e-3);
+    EXPECT_LT(travel, 0.05);
+  }
+  for (const auto* out : {v::hexapod_p_sm::kOutput, v::hexapod_cf_ff::kOutput}) {
+    double f_max = 0.0;
+    for (std::size_t i = 0; i < v::hexapod_p_sm::kSteps * 6; ++i) {
+      f_max = std::fmax(f_max, std::fabs(out[i]));
+    }
+    EXPECT_GT(f_max, 20.0);
+    EXPECT_LE(f_max, 300.0);
+  }
+  // Impedance: the arm starts 3 cm outside the cylinder at rest and is pressed into it; the
+  // sensor of the baseline's run reads the contact (about the 100 N of the task) after 0.5 s.
+  EXPECT_EQ(v::impedance_es::kInput[2], 0.0);
+  EXPECT_EQ(v::torque_impedance::kInput[3], 0.0);
+  EXPECT_EQ(v::torque_impedance::kInput[4], 0.0);
+  double f_late = 0.0;
+  for (std::size_t k = 500; k < v::torque_impedance::kSteps; ++k) {
+    const double* x = v::torque_impedance::kInput + k * 6;
+    f_late = std::fmax(f_late, std::hypot(x[4], x[5]));
+  }
+  EXPECT_GT(f_late, 50.0);
+  EXPECT_LT(f_late, 300.0);
+  // ES runs from 0.3 s: the observer gain it applies moves away from l0 = 1.5e-3.
+  mcu_golden::ImpedanceEsCase c;
+  double out[2];
+  double ell_dev = 0.0;
+  for (std::size_t k = 0; k < v::impedance_es::kSteps; ++k) {
+    c.step(k, v::impedance_es::kInput + k * 4, out);
+    ell_dev = std::fmax(ell_dev, std::fabs(c.law.ell() - 0.0015));
+  }
+  EXPECT_GT(ell_dev, 1e-5);
 }
 
 }  // namespace

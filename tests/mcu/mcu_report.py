@@ -5,7 +5,7 @@ clock and cycles-per-instruction, flash and RAM from the ELF, margin against the
   tests/mcu/mcu_report.py [--build-prefix PREFIX] [--json FILE] [--check]
 
 Runs tools/mcu-run for every golden image on cortex-m7, cortex-m4f and cortex-m3 and the
-fixed-point image on cortex-m3 (PREFIX + m7/m4f/m3 as build trees, default build/<preset>), reads each image's
+fixed-point images (seed 000's tangential PD, seed 003's observer) on cortex-m3 (PREFIX + m7/m4f/m3 as build trees, default build/<preset>), reads each image's
 report line and `arm-none-eabi-size -A` of its ELF, prints a Markdown table and writes JSON.
 Flash = vector table + code + read-only data + initialised data, minus the golden vectors the
 image carries (reported by the image); RAM = .data + .bss without the 64 KiB stack reservation.
@@ -22,7 +22,8 @@ import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-LAWS = ["contour_index", "tn_normal", "computed_torque", "joint_pd", "virtual_constraint"]
+LAWS = ["contour_index", "tn_normal", "computed_torque", "joint_pd", "virtual_constraint",
+        "hexapod_p_sm", "hexapod_cf_ff", "impedance_es", "torque_impedance"]
 # Clock and cycles per instruction assumed for the time estimate (see the README's timing
 # section): an STM32H7-class M7, an STM32F4-class M4F, an STM32F1-class M3.
 TARGETS = {
@@ -36,13 +37,17 @@ STACK_BYTES = 64 * 1024
 GOLDEN_RE = re.compile(
     r"golden (?P<law>\S+) (?P<target>\S+): steps (?P<steps>\d+), instructions per step mean "
     r"(?P<mean>\d+) max (?P<max>\d+) min \d+, max \|err\| (?P<err>\S+) \(rel (?P<rel>\S+), of "
-    r"tolerance (?P<ratio>\S+) at step \d+\), max \|out\| \S+, vector bytes (?P<vec>\d+): "
+    r"tolerance (?P<ratio>\S+) at step \d+\), max \|out\| \S+, vector bytes (?P<vec>\d+)(?:, heap calls \d+)?: "
     r"(?P<verdict>PASS|FAIL)")
 FIXED_RE = re.compile(
     r"fixed-point (?P<law>\S+) (?P<target>\S+): steps (?P<steps>\d+), Q instructions per step "
     r"mean (?P<mean>\d+) max (?P<max>\d+), double mean (?P<dmean>\d+) max (?P<dmax>\d+), max "
-    r"\|err\| (?P<err>\S+) 1/s\^2 \(of bound (?P<ratio>\S+)\), flags (?P<flags>\d+): "
+    r"\|err\| (?P<err>\S+) (?:1/s\^2|N) \(of bound (?P<ratio>\S+)\), flags (?P<flags>\d+): "
     r"(?P<verdict>PASS|FAIL)")
+# fixed-point images: image, law label, Q formats of the report
+FIXED = [("mcu_fixed_tangential_pd", "tangential-pd (17)", "Q8.24/Q12.20"),
+         ("mcu_fixed_hexapod_observer", "hexapod observer (16) + K_D (s1 - s2), 6 struts",
+          "Q4.60/Q8.56/Q12.20")]
 
 
 def run_image(preset, image, prefix):
@@ -108,22 +113,23 @@ def main():
                          "flash_bytes": flash - int(m["vec"]), "ram_bytes": ram,
                          "max_abs_error": float(m["err"]), "tolerance_ratio": float(m["ratio"]),
                          "pass": m["verdict"] == "PASS" and rc == 0})
-    rc, out, elf = run_image("cortex-m3", "mcu_fixed_tangential_pd", a.build_prefix)
-    m = FIXED_RE.search(out)
-    if m and elf:
+    for image, label, formats in FIXED:
+        rc, out, elf = run_image("cortex-m3", image, a.build_prefix)
+        m = FIXED_RE.search(out)
+        if not (m and elf):
+            problems.append(f"cortex-m3 {image}: no report line (exit {rc})")
+            continue
         flash, ram = sizes(elf)
-        for arith, mean, mx in (("Q8.24/Q12.20", m["mean"], m["max"]),
+        for arith, mean, mx in ((formats, m["mean"], m["max"]),
                                 ("soft double", m["dmean"], m["dmax"])):
             us, margin = estimate("cortex-m3", int(mx))
-            rows.append({"law": "tangential-pd (17)", "target": "cortex-m3", "arithmetic": arith,
+            rows.append({"law": label, "target": "cortex-m3", "arithmetic": arith,
                          "steps": int(m["steps"]), "instructions_mean": int(mean),
                          "instructions_max": int(mx), "time_max_us": us, "margin": margin,
                          "flash_bytes": None, "ram_bytes": None,
                          "max_abs_error": float(m["err"]) if arith != "soft double" else 0.0,
                          "tolerance_ratio": float(m["ratio"]) if arith != "soft double" else 0.0,
                          "pass": m["verdict"] == "PASS" and rc == 0})
-    else:
-        problems.append(f"cortex-m3 tangential-pd: no report line (exit {rc})")
 
     print("| law | target | arithmetic | instructions per step (mean / max) | est. time at max "
           "[us] | margin vs 0.5 ms | flash [B] | RAM [B] | max abs. diff. vs host |")

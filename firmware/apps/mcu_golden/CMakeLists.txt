@@ -9,7 +9,7 @@ add_library(mcu_golden_cases INTERFACE)
 target_include_directories(mcu_golden_cases INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include
                                                       ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mcu_golden_cases INTERFACE fw_contour_control fw_control
-                      fw_virtual_constraint mc_firmware_flags)
+                      fw_virtual_constraint fw_hexapod_control fw_impedance mc_firmware_flags)
 
 # Pairs: law (vectors golden/<law>.inc, image mcu_golden_<law>), case class.
 set(MC_GOLDEN_LAWS
@@ -17,7 +17,11 @@ set(MC_GOLDEN_LAWS
     tn_normal TnNormalCase
     computed_torque ComputedTorqueCase
     joint_pd JointPdCase
-    virtual_constraint VirtualConstraintCase)
+    virtual_constraint VirtualConstraintCase
+    hexapod_p_sm HexapodPsmCase
+    hexapod_cf_ff HexapodCfffCase
+    impedance_es ImpedanceEsCase
+    torque_impedance TorqueImpedanceCase)
 
 if(CMAKE_CROSSCOMPILING)
   list(LENGTH MC_GOLDEN_LAWS n)
@@ -30,5 +34,9 @@ if(CMAKE_CROSSCOMPILING)
     target_compile_definitions(mcu_golden_${law} PRIVATE
       MC_GOLDEN_CASE=${case_class} MC_GOLDEN_VECTORS=${law}
       "MC_GOLDEN_INC=\"golden/${law}.inc\"" "MC_MCU_NAME=\"${MC_MCU_NAME}\"")
+    # the hexapod model's blocked solves reference malloc on a dead branch (see mcu_golden.cpp)
+    if(law MATCHES "^hexapod_")
+      target_compile_definitions(mcu_golden_${law} PRIVATE MC_GOLDEN_HEAP_TRAP)
+    endif()
   endforeach()
 endif()

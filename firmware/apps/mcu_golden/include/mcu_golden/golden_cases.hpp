@@ -2,9 +2,10 @@
 // replays on the Cortex-M targets), one case class each. Both sides construct the law through
 // the class below, so the recorded run and the replay start from the same parameters.
 //
-// Adding a law: a case class here (a name, the input/output layout, a tolerance and step()),
-// one line in the recorder's list (tests/mcu/golden_gen.cpp) with the closed-loop plant it runs
-// against, and one line in firmware/apps/mcu_golden/CMakeLists.txt.
+// Adding a law: a case class here or in a header included at the end (a name, the input/output
+// layout, a tolerance and step()), one line in the recorder's list (tests/mcu/golden_gen.cpp)
+// with the closed-loop plant it runs against, one line in firmware/apps/mcu_golden/CMakeLists.txt,
+// and the law in the lists of tests/mcu/CMakeLists.txt and tests/mcu/mcu_report.py.
 //
 // Tolerances. The laws are written in double; the MCU images run them in double too (hardware
 // double on the M7's FPv5-D16, software double from libgcc on the M4F, whose FPU is single
@@ -192,3 +193,7 @@ struct VirtualConstraintCase {
 };
 
 }  // namespace mcu_golden
+
+// seed 002 (impedance in contact) and seed 003 (hexapod at 2 kHz)
+#include "mcu_golden/golden_cases_hexapod.hpp"
+#include "mcu_golden/golden_cases_impedance.hpp"
