@@ -27,8 +27,8 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
-#include <vector>
 
 #include "hex_reference.hpp"
 #include "hexapod_plant/mechanics.hpp"
@@ -93,40 +93,54 @@ struct Result {
   int equations = 0;
 };
 
-/// The identification (see the top of the file), against the plant with parameters `plant`.
-inline Result identify(const hexapod_plant::Params& plant = hexapod_plant::Params{}) {
-  const hm::Kinematics kin = hm::make_kinematics(hm::Geometry{});
-  const hm::FrictionParams pf = hm::friction_parameters(hm::FrictionModel{});
-  const int n = static_cast<int>(std::lround(kDuration / kDt));
-  Eigen::MatrixXd a(6 * n, hm::kRigidParams);
-  Eigen::VectorXd y(6 * n);
-  Result r;
-  int rows = 0;
+/// The measured rigid-body part of one sample: the rows A(x, v, a) and F_meas - A_f p_f_hat.
+inline void sample_rows(const hexapod_plant::Params& plant, int k, hm::RigidRegressor& rows,
+                        V6& rhs, double& force_max) {
+  static const hm::Kinematics kin = hm::make_kinematics(hm::Geometry{});
+  static const hm::FrictionParams pf = hm::friction_parameters(hm::FrictionModel{});
+  const hexref::Sample s = exciting(k * kDt);
+  const hm::Motion m = motion_of(s);
   hm::Evaluation ev;
+  hm::evaluate(kin, m, ev);
+  const V6 f = hexapod_plant::inverse_dynamics(plant, s.x, m.v, m.a, plant.friction.enabled);
+  force_max = std::max(force_max, f.cwiseAbs().maxCoeff());
+  rows = ev.a;
+  rhs = plant.friction.enabled ? V6(f - ev.af * pf) : f;
+}
+
+/// The identification (see the top of the file), against the plant with parameters `plant`.
+/// Least squares by the normal equations (A^T A is 10 x 10 and cond(A) about 7, so squaring the
+/// condition costs nothing here; fixed-size, as the firmware libraries forbid Eigen's heap).
+inline Result identify(const hexapod_plant::Params& plant = hexapod_plant::Params{}) {
+  using Mat10 = Eigen::Matrix<double, hm::kRigidParams, hm::kRigidParams>;
+  const int n = static_cast<int>(std::lround(kDuration / kDt));
+  Mat10 ata = Mat10::Zero();
+  hm::RigidParams aty = hm::RigidParams::Zero();
+  Result r;
+  hm::RigidRegressor rows;
+  V6 rhs;
   for (int k = 0; k < n; ++k) {
-    const hexref::Sample s = exciting(k * kDt);
-    const hm::Motion m = motion_of(s);
-    hm::evaluate(kin, m, ev);
-    const V6 f = hexapod_plant::inverse_dynamics(plant, s.x, m.v, m.a, plant.friction.enabled);
-    r.force_max = std::max(r.force_max, f.cwiseAbs().maxCoeff());
-    const V6 rhs = plant.friction.enabled ? V6(f - ev.af * pf) : f;
-    a.middleRows(rows, 6) = ev.a;
-    y.segment(rows, 6) = rhs;
-    rows += 6;
+    sample_rows(plant, k, rows, rhs, r.force_max);
+    ata += rows.transpose() * rows;
+    aty += rows.transpose() * rhs;
   }
-  a.conservativeResize(rows, Eigen::NoChange);
-  y.conservativeResize(rows);
-  r.equations = rows;
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  r.cond = svd.singularValues()(0) / svd.singularValues()(hm::kRigidParams - 1);
-  Eigen::VectorXd scale = a.colwise().norm().transpose();
-  const Eigen::MatrixXd as = a * scale.cwiseInverse().asDiagonal();
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svs(as);
-  r.cond_scaled = svs.singularValues()(0) / svs.singularValues()(hm::kRigidParams - 1);
-  r.p = svd.solve(y);
-  const Eigen::VectorXd res = a * r.p - y;
-  r.residual_rms = std::sqrt(res.squaredNorm() / static_cast<double>(res.size()));
-  r.residual_max = res.cwiseAbs().maxCoeff();
+  r.equations = 6 * n;
+  const Eigen::SelfAdjointEigenSolver<Mat10> eig(ata);
+  r.cond = std::sqrt(eig.eigenvalues().maxCoeff() / eig.eigenvalues().minCoeff());
+  const hm::RigidParams inv_norm = ata.diagonal().cwiseSqrt().cwiseInverse();
+  const Mat10 scaled = inv_norm.asDiagonal() * ata * inv_norm.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Mat10> eigs(scaled);
+  r.cond_scaled = std::sqrt(eigs.eigenvalues().maxCoeff() / eigs.eigenvalues().minCoeff());
+  r.p = ata.ldlt().solve(aty);
+  double se = 0.0;
+  for (int k = 0; k < n; ++k) {
+    double unused = 0.0;
+    sample_rows(plant, k, rows, rhs, unused);
+    const V6 res = rows * r.p - rhs;
+    se += res.squaredNorm();
+    r.residual_max = std::max(r.residual_max, res.cwiseAbs().maxCoeff());
+  }
+  r.residual_rms = std::sqrt(se / static_cast<double>(r.equations));
   return r;
 }
 
