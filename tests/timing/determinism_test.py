@@ -10,7 +10,9 @@
            default CAN FD bus a cycle's traffic (395 us, 525 us with heartbeats) fits in the 1 ms
            period and in the plant's 0.8 ms command deadline, so the timing model must not change
            the results: plant.csv and firmware.csv (without compute_ns) are identical and so is
-           log_sha256_frames (the frames and their order); the bus log's time stamps differ by
+           log_sha256_frames (the frames and their order; or all but the firmware's final NMT
+           stop, which the bus drops when the firmware leaves during its transmission, see
+           below); the bus log's time stamps differ by
            design (frame durations at the bit rates), hence log_sha256 differs. On classical CAN
            (bus.fd=0) the traffic (875 us, 1005 us with heartbeats) does not fit in a period: there
            the timing model changes the frame sequence, and the check says so.
@@ -142,16 +144,19 @@ def case_timing():
     check(digest(os.path.join(off_out, "bus.candump.log")) !=
           digest(os.path.join(on_out, "bus.candump.log")),
           "CAN FD: the bus logs differ (time stamps follow the frame durations)")
-    if on["status"] == "ok":
+    # With the timing model on, the firmware's last frame (the NMT stop after the drives are
+    # disabled) may still be in transmission on the virtual clock when the firmware exits; the
+    # user-space bus then drops it. The plant ends a lockstep run cleanly when the firmware leaves
+    # with its drives disabled, so the run is ok either way; the frames must then be the quiet
+    # run's, all of them or all but that last one.
+    check(on["status"] == "ok", "CAN FD, timing on: ok (status %s)" % on["status"])
+    if f_off[-1] in f_on[len(f_off) - 1:]:
         check(off["log_sha256_frames"] == on["log_sha256_frames"],
               "CAN FD: log_sha256_frames identical with timing on and off")
     else:
-        # Seen on this tree: with the timing model on, the firmware's last frame (the NMT stop
-        # after the drives are disabled) is not delivered: the firmware exits while the frame
-        # is still in transmission on the virtual clock; the plant then waits for frames until
-        # its lockstep guard ends the run with a fault. Reported, not hidden: printed here.
-        print("NOTE timing on: %s; last frame of the quiet run %s, seen with timing on: %s" %
-              (on["status"], f_off[-1], f_off[-1] in f_on[len(f_off) - 1:]))
+        check(f_on == f_off[:-1],
+              "CAN FD: with timing on exactly the quiet run's frames but its last (%s), lost when "
+              "the firmware left the bus during its transmission" % f_off[-1])
 
     # classical CAN: the traffic does not fit in the command deadline with timing on
     c_off_out = os.path.join(A.work, "classic-off")
