@@ -13,18 +13,10 @@
 // One test executable per image (each image library defines app_main): MC_IMAGE selects it
 // (0 arm2, 1 arm2-impedance, 2 hexapod, 3 lwr). x86-64 Linux only.
 #include <gtest/gtest.h>
-#include <linux/audit.h>
-#include <linux/filter.h>
-#include <linux/seccomp.h>
-#include <signal.h>
-#include <sys/prctl.h>
 #include <sys/syscall.h>
 #include <sys/wait.h>
-#include <ucontext.h>
 #include <unistd.h>
 
-#include <atomic>
-#include <cerrno>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -36,6 +28,7 @@
 
 #include "../runtime/runtime_test_support.hpp"
 #include "hal_linux/params.hpp"
+#include "seccomp_window.hpp"
 
 #if MC_IMAGE == 0
 #include "arm2_firmware.hpp"
@@ -56,11 +49,8 @@ namespace {
 
 #if defined(__x86_64__)
 
-/// The bare exit_group instruction (see syscall_test.cpp: the sanitizer runtimes' own calls in
-/// _exit() would be refused by the filter).
-void child_exit(int code) {
-  __asm__ volatile("syscall" : : "a"(__NR_exit_group), "D"(code) : "rcx", "r11", "memory");
-}
+using seccomp_window::child_exit;
+using seccomp_window::install_filter;
 
 constexpr std::uint64_t kWindowStart = 200;
 // 10,000 cycles; 1,000 in the sanitizer tree (a Debug build under AddressSanitizer takes some
@@ -78,42 +68,6 @@ struct Report {
   double phase_first = -1.0;  ///< record column "phase" in the window's first and last rows
   double phase_last = -1.0;   ///< (1: RUN)
 };
-
-std::atomic<std::uint64_t> g_trapped{0};
-std::int32_t g_numbers[8] = {};
-
-void on_sigsys(int, siginfo_t* info, void* context) {
-  const std::uint64_t n = g_trapped.fetch_add(1);
-  if (n < 8) g_numbers[n] = info->si_syscall;
-  auto* uc = static_cast<ucontext_t*>(context);
-  uc->uc_mcontext.gregs[REG_RAX] = -ENOSYS;
-}
-
-bool install_filter(int allowed_fd) {
-  struct sigaction sa {};
-  sa.sa_sigaction = on_sigsys;
-  sa.sa_flags = SA_SIGINFO;
-  if (sigaction(SIGSYS, &sa, nullptr) != 0) return false;
-  sock_filter code[] = {
-      BPF_STMT(BPF_LD | BPF_W | BPF_ABS, offsetof(seccomp_data, arch)),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, AUDIT_ARCH_X86_64, 1, 0),
-      BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_TRAP),
-      BPF_STMT(BPF_LD | BPF_W | BPF_ABS, offsetof(seccomp_data, nr)),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, __NR_exit_group, 4, 0),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, __NR_exit, 3, 0),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, __NR_rt_sigreturn, 2, 0),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, __NR_write, 2, 0),
-      BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_TRAP),
-      BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_ALLOW),
-      BPF_STMT(BPF_LD | BPF_W | BPF_ABS, offsetof(seccomp_data, args[0])),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, static_cast<std::uint32_t>(allowed_fd), 0, 1),
-      BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_ALLOW),
-      BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_TRAP),
-  };
-  sock_fprog prog{static_cast<unsigned short>(sizeof(code) / sizeof(code[0])), code};
-  if (prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0) != 0) return false;
-  return syscall(SYS_seccomp, SECCOMP_SET_MODE_FILTER, 0, &prog) == 0;
-}
 
 /// Record sink that keeps nothing and opens and closes the window by the executive's row count.
 class WindowRecord final : public hal::RecordSink {
@@ -136,8 +90,9 @@ class WindowRecord final : public hal::RecordSink {
     if (planted_ && rows_ == kWindowStart + kWindowCycles / 2) (void)::getppid();
     if (rows_ == kWindowStart + kWindowCycles) {
       Report r;
-      r.trapped = g_trapped.load();
-      std::memcpy(r.first_numbers, g_numbers, sizeof(g_numbers));
+      const seccomp_window::Trapped t = seccomp_window::trapped();
+      r.trapped = t.count;
+      std::memcpy(r.first_numbers, t.first_numbers, sizeof(t.first_numbers));
       r.rows = kWindowCycles;
       r.phase_first = phase_first_;
       r.phase_last = phase;

@@ -9,18 +9,10 @@
 // the count to the parent and exits. A planted getppid() inside the window proves the filter
 // sees calls. x86-64 Linux only (the filter checks the audit architecture).
 #include <gtest/gtest.h>
-#include <linux/audit.h>
-#include <linux/filter.h>
-#include <linux/seccomp.h>
-#include <signal.h>
-#include <sys/prctl.h>
 #include <sys/syscall.h>
 #include <sys/wait.h>
-#include <ucontext.h>
 #include <unistd.h>
 
-#include <atomic>
-#include <cerrno>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -30,20 +22,12 @@
 #include "../runtime/runtime_test_support.hpp"
 #include "control/joint_pd_gravity_controller.hpp"
 #include "runtime/cyclic_executive.hpp"
+#include "seccomp_window.hpp"
 
 namespace {
 
-/// Leaves the child at once with the bare exit_group instruction: _exit() and syscall() go
-/// through the sanitizer runtimes, whose own calls (sigaltstack, gettid, mmap) the filter
-/// refuses. Deliberately not [[noreturn]]: AddressSanitizer instruments calls of noreturn
-/// functions with a stack unpoisoning that calls sigaltstack().
-void child_exit(int code) {
-#if defined(__x86_64__)
-  __asm__ volatile("syscall" : : "a"(__NR_exit_group), "D"(code) : "rcx", "r11", "memory");
-#else
-  _exit(code);
-#endif
-}
+using seccomp_window::child_exit;
+using seccomp_window::install_filter;
 
 constexpr std::uint64_t kWindowStart = 100;
 constexpr std::uint64_t kWindowCycles = 10'000;
@@ -53,43 +37,6 @@ struct Report {
   std::int32_t first_numbers[8] = {};
   std::uint64_t cycles = 0;
 };
-
-std::atomic<std::uint64_t> g_trapped{0};
-std::int32_t g_numbers[8] = {};
-
-void on_sigsys(int, siginfo_t* info, void* context) {
-  const std::uint64_t n = g_trapped.fetch_add(1);
-  if (n < 8) g_numbers[n] = info->si_syscall;
-  auto* uc = static_cast<ucontext_t*>(context);
-  uc->uc_mcontext.gregs[REG_RAX] = -ENOSYS;
-}
-
-bool install_filter(int allowed_fd) {
-  struct sigaction sa {};
-  sa.sa_sigaction = on_sigsys;
-  sa.sa_flags = SA_SIGINFO;
-  if (sigaction(SIGSYS, &sa, nullptr) != 0) return false;
-  sock_filter code[] = {
-      BPF_STMT(BPF_LD | BPF_W | BPF_ABS, offsetof(seccomp_data, arch)),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, AUDIT_ARCH_X86_64, 1, 0),
-      BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_TRAP),
-      BPF_STMT(BPF_LD | BPF_W | BPF_ABS, offsetof(seccomp_data, nr)),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, __NR_exit_group, 4, 0),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, __NR_exit, 3, 0),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, __NR_rt_sigreturn, 2, 0),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, __NR_write, 2, 0),
-      BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_TRAP),
-      BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_ALLOW),
-      // write: only to the result pipe
-      BPF_STMT(BPF_LD | BPF_W | BPF_ABS, offsetof(seccomp_data, args[0])),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, static_cast<std::uint32_t>(allowed_fd), 0, 1),
-      BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_ALLOW),
-      BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_TRAP),
-  };
-  sock_fprog prog{static_cast<unsigned short>(sizeof(code) / sizeof(code[0])), code};
-  if (prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0) != 0) return false;
-  return syscall(SYS_seccomp, SECCOMP_SET_MODE_FILTER, 0, &prog) == 0;
-}
 
 /// Row sink that keeps nothing (the allocation-free CSV sink writes files: not part of this).
 class CountingRecord final : public hal::RecordSink {
@@ -115,8 +62,9 @@ class WindowLaw final : public runtime::ControlLaw {
     if (calls_ == kWindowStart + kWindowCycles + 1) {
       // The window is over: report and leave (write and exit_group are allowed).
       Report r;
-      r.trapped = g_trapped.load();
-      std::memcpy(r.first_numbers, g_numbers, sizeof(g_numbers));
+      const seccomp_window::Trapped t = seccomp_window::trapped();
+      r.trapped = t.count;
+      std::memcpy(r.first_numbers, t.first_numbers, sizeof(t.first_numbers));
       r.cycles = kWindowCycles;
       if (::write(fd_, &r, sizeof(r)) != static_cast<ssize_t>(sizeof(r))) child_exit(3);
       child_exit(0);
