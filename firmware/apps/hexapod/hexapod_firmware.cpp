@@ -11,6 +11,8 @@
 // mass keys with the prefix model., the plant uses plant.). INTERFACE.md lists them.
 #include "hexapod_firmware.hpp"
 
+#include "runtime/image_params.hpp"
+
 #include <cstdint>
 
 namespace hexapod_app {
@@ -30,30 +32,13 @@ constexpr const char* kF1Key[6] = {"model.f1_1", "model.f1_2", "model.f1_3",
 constexpr const char* kF2Key[6] = {"model.f2_1", "model.f2_2", "model.f2_3",
                                    "model.f2_4", "model.f2_5", "model.f2_6"};
 
-constexpr hal::ParamSpec kParams[] = {
-    {"runtime.mode", "1", 1, 0, 1, true, "0 realtime (firmware sends SYNC), 1 lockstep (plant)"},
-    {"runtime.period_us", "us", 500, 250, 100'000, true, "control period T (seed 003: 0.5 ms)"},
-    {"runtime.run_cycles", "count", 4000, 0, 1'000'000'000, true,
-     "cycles in RUN after all drives are enabled"},
-    {"runtime.budget_us", "us", 500, 1, 100'000, false, "compute-time budget per cycle"},
-    {"runtime.feedback_timeout_cycles", "count", 10, 1, 10'000, true,
-     "consecutive cycles without valid feedback of a drive before the safe stop"},
-    {"runtime.enable_timeout_cycles", "count", 4000, 1, 1'000'000, true,
-     "cycles a drive has to reach Operation enabled (and Switch on disabled at the end)"},
-    {"runtime.max_fault_resets", "count", 3, 0, 100, true,
-     "fault reset attempts per drive while enabling"},
-    {"runtime.boot_timeout_ms", "ms", 5000, 10, 600'000, true,
-     "wait for the boot-up message of every drive"},
-    {"runtime.sync_timeout_ms", "ms", 2000, 10, 600'000, true,
-     "lockstep: no SYNC (or feedback) from the plant within this wall time is a fault"},
-    {"runtime.heartbeat_timeout_ms", "ms", 500, 0, 60'000, true,
-     "heartbeat supervision of each drive from its first heartbeat (0: off)"},
-    {"runtime.flight_recorder_cycles", "count", static_cast<double>(kFlightRecorderCycles),
-     static_cast<double>(kFlightRecorderCycles), static_cast<double>(kFlightRecorderCycles), true,
-     "cycles kept by the flight recorder for the dump on a fault (compile-time constant)"},
-    {"runtime.packed_commands", "bool", 0, 0, 1, true,
-     "1: one PackedCommand CAN FD frame (0x120) for the six drives instead of six Command "
-     "frames (needs an FD bus; tools/hil sets it on an FD bus)"},
+constexpr runtime::RuntimeParamDefaults kRuntime{
+    .period_us = 500,
+    .run_cycles = 4000,
+    .enable_timeout_cycles = 4000,
+    .flight_recorder_cycles = static_cast<double>(kFlightRecorderCycles)};
+
+constexpr hal::ParamSpec kOwnParams[] = {
     {"controller.law", "1", 2, 0, 3, true, "0 cf-ff, 1 p-ff (15)-(17), 2 p-sm (36)-(38), 3 p-sm'"},
     {"controller.kp", "N/m", 38000, 0, 1e7, false, "CF-FF proportional gain K_P (Table 2)"},
     {"controller.ki", "N/(m*s)", 85000, 0, 1e8, false, "CF-FF integral gain k_I (Table 2)"},
@@ -145,6 +130,8 @@ constexpr hal::ParamSpec kParams[] = {
     {"model.f2_6", "N*s/m", 3.454, 0, 1000, false, "viscous friction, actuator 6"},
 };
 
+constexpr auto kParams = runtime::join_params(runtime::runtime_param_specs(kRuntime), kOwnParams);
+
 double flight_storage[kFlightRecorderCycles * kRecordColumns];
 
 }  // namespace
@@ -152,22 +139,7 @@ double flight_storage[kFlightRecorderCycles * kRecordColumns];
 std::span<const hal::ParamSpec> param_specs() { return kParams; }
 
 runtime::ExecutiveConfig executive_config(const hal::Platform& p) {
-  runtime::ExecutiveConfig c;
-  c.axes = 6;
-  c.mode = p.param("runtime.mode") != 0.0 ? runtime::Mode::kLockstep : runtime::Mode::kRealtime;
-  c.period_ns = static_cast<std::int64_t>(p.param("runtime.period_us")) * 1000;
-  c.run_cycles = static_cast<std::uint64_t>(p.param("runtime.run_cycles"));
-  c.budget_ns = static_cast<std::int64_t>(p.param("runtime.budget_us") * 1000.0);
-  c.feedback_timeout_cycles =
-      static_cast<std::uint32_t>(p.param("runtime.feedback_timeout_cycles"));
-  c.enable_timeout_cycles = static_cast<std::uint32_t>(p.param("runtime.enable_timeout_cycles"));
-  c.max_fault_resets = static_cast<std::uint32_t>(p.param("runtime.max_fault_resets"));
-  c.boot_timeout_ns = static_cast<std::int64_t>(p.param("runtime.boot_timeout_ms")) * 1'000'000;
-  c.sync_timeout_ns = static_cast<std::int64_t>(p.param("runtime.sync_timeout_ms")) * 1'000'000;
-  c.heartbeat_timeout_ns =
-      static_cast<std::int64_t>(p.param("runtime.heartbeat_timeout_ms")) * 1'000'000;
-  c.packed_commands = p.param("runtime.packed_commands") != 0.0;
-  return c;
+  return runtime::executive_config_from_params(p, 6);
 }
 
 control::hexapod::Law law(const hal::Platform& p) {
