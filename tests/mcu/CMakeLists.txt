@@ -63,6 +63,13 @@ mc_add_gtest(NAME mcu_hexapod_observer_q_test
   SOURCES hexapod_observer_q_test.cpp
   LIBS fw_fixed_control mcu_golden_cases
   LABELS unit mcu)
+# The closed-loop part (0.3 s in the release tree, some 100 s under ASan): label mcu, not unit.
+mc_add_gtest(NAME mcu_hexapod_observer_q_closed_loop_test
+  SOURCES hexapod_observer_q_test.cpp
+  LIBS fw_fixed_control mcu_golden_cases
+  LABELS mcu closedloop)
+target_compile_definitions(mcu_hexapod_observer_q_closed_loop_test PRIVATE
+  MC_OBSERVER_Q_CLOSED_LOOP)
 foreach(preset cortex-m3 cortex-m7 cortex-m4f)
   mc_mcu_run_command(cmd ${preset} mcu_fixed_hexapod_observer)
   add_test(NAME mcu.${preset}.fixed_point.hexapod_observer COMMAND ${cmd})

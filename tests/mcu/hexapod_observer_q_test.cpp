@@ -2,8 +2,9 @@
 // against the double law: by hand on exactly representable values, at saturation, over the
 // committed P-SM runs on the circle and the square (golden vectors, also replayed on the MCU
 // images), and in closed loop over 1 s of each motion on the hexapod tests' simulated machine,
-// where the Q formats' range assumptions are measured. The error bound's ingredients (the
-// observer's error system) are checked on their own.
+// where the Q formats' range assumptions are measured (that part is built into its own binary,
+// MC_OBSERVER_Q_CLOSED_LOOP, outside the sanitizer pass: about 100 s under ASan). The error bound's
+// ingredients (the observer's error system) are checked on their own.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -174,6 +175,7 @@ void compare_step(fc::HexapodObserverQ& obs, const double* q, const double* q_d,
   }
 }
 
+#ifdef MC_OBSERVER_Q_CLOSED_LOOP
 void expect_within_ranges(const Ranges& rg, const char* what) {
   std::printf(
       "%s ranges: q %.4f..%.4f m, |e| %.3g, |ehat| %.3g, |dq| %.3g m, |dz| %.3g, |edot_hat| %.3g, "
@@ -201,6 +203,7 @@ void expect_within_ranges(const Ranges& rg, const char* what) {
   EXPECT_GT(rg.u, 1.0) << what;
   EXPECT_GT(rg.e, 1e-6) << what;
 }
+#endif
 
 double bound() {
   return fc::hexapod_observer_q_error_bound(kLd, kL1, kL2, kKd, kT, fc::HexapodObserverRanges{});
@@ -237,6 +240,7 @@ TEST(HexapodObserverQ, CommittedCircleAndSquareRunsWithinTheBound) {
                                                      v::hexapod_observer_square::kOutput, "square");
 }
 
+#ifdef MC_OBSERVER_Q_CLOSED_LOOP
 TEST(HexapodObserverQ, ClosedLoopCircleAndSquareAgainstTheDoubleLaw) {
   // P-SM in closed loop on the simulated hexapod for 1 s of each motion; at every step the Q
   // loop gets the same measured and desired lengths and must give the double law's
@@ -285,5 +289,6 @@ TEST(HexapodObserverQ, ClosedLoopCircleAndSquareAgainstTheDoubleLaw) {
     expect_within_ranges(rg, what);
   }
 }
+#endif
 
 }  // namespace
