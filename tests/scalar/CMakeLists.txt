@@ -26,3 +26,15 @@ foreach(preset cortex-m7 cortex-m4f)
   set_tests_properties(mcu.${preset}.scalar_step_cost PROPERTIES LABELS "mcu" SKIP_RETURN_CODE 77
     TIMEOUT 600 PASS_REGULAR_EXPRESSION "scalar-step: 0 failures.*exit status 0")
 endforeach()
+
+# Seed 004's quaternion and pose tools in float beside double (bounds derived in the file).
+mc_add_gtest(NAME scalar_quaternion_test
+  SOURCES quaternion_scalar_test.cpp
+  LIBS fw_math Eigen3::Eigen
+  LABELS unit math)
+
+# The LWR4+ model (seed 004) in float beside double (bounds derived in the file).
+mc_add_gtest(NAME scalar_lwr4_test
+  SOURCES lwr4_scalar_test.cpp
+  LIBS fw_model_lwr4
+  LABELS unit math)
