@@ -37,7 +37,7 @@ STACK_BYTES = 64 * 1024
 GOLDEN_RE = re.compile(
     r"golden (?P<law>\S+) (?P<target>\S+): steps (?P<steps>\d+), instructions per step mean "
     r"(?P<mean>\d+) max (?P<max>\d+) min \d+, max \|err\| (?P<err>\S+) \(rel (?P<rel>\S+), of "
-    r"tolerance (?P<ratio>\S+) at step \d+\), max \|out\| \S+, vector bytes (?P<vec>\d+)(?:, heap calls \d+)?: "
+    r"tolerance (?P<ratio>\S+) at step \d+\), max \|out\| \S+, vector bytes (?P<vec>\d+): "
     r"(?P<verdict>PASS|FAIL)")
 FIXED_RE = re.compile(
     r"fixed-point (?P<law>\S+) (?P<target>\S+): steps (?P<steps>\d+), Q instructions per step "

@@ -34,9 +34,5 @@ if(CMAKE_CROSSCOMPILING)
     target_compile_definitions(mcu_golden_${law} PRIVATE
       MC_GOLDEN_CASE=${case_class} MC_GOLDEN_VECTORS=${law}
       "MC_GOLDEN_INC=\"golden/${law}.inc\"" "MC_MCU_NAME=\"${MC_MCU_NAME}\"")
-    # the hexapod model's blocked solves reference malloc on a dead branch (see mcu_golden.cpp)
-    if(law MATCHES "^hexapod_")
-      target_compile_definitions(mcu_golden_${law} PRIVATE MC_GOLDEN_HEAP_TRAP)
-    endif()
   endforeach()
 endif()

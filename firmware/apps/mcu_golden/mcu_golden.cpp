@@ -6,13 +6,6 @@
 // line and exits with the number of output values outside the tolerance (0 = pass), or 3 when
 // the instruction counter does not calibrate.
 //
-// MC_GOLDEN_HEAP_TRAP (the seed 003 images): the hexapod model's fixed-size LU solves with matrix
-// right-hand sides (K^-T W, K^-T A_f) go through Eigen's blocked triangular solver, whose
-// fallback for a missing work buffer calls malloc. With fixed sizes Eigen always passes its
-// static buffers, so the branch is dead at run time, but the linker cannot tell and the
-// undefined-wrapper heap check of hal/mcu fails. These images define __wrap_malloc and
-// __wrap_free as traps instead (no heap: they count the call and return null), and a run with
-// any call fails (exit status 90). Every other heap function stays an undefined wrapper.
 #include <cstddef>
 #include <cstdint>
 
@@ -38,21 +31,6 @@ hal_mcu::SemihostingLogSink g_log;
 
 }  // namespace
 
-#ifdef MC_GOLDEN_HEAP_TRAP
-extern "C" void* __wrap_malloc(std::size_t n);
-extern "C" void __wrap_free(void* p);
-namespace {
-volatile std::uint32_t g_heap_calls = 0;
-}  // namespace
-extern "C" void* __wrap_malloc(std::size_t /*n*/) {
-  g_heap_calls = g_heap_calls + 1U;
-  return nullptr;
-}
-extern "C" void __wrap_free(void* p) {
-  if (p != nullptr) g_heap_calls = g_heap_calls + 1U;
-}
-#endif
-
 extern "C" int mcu_main() {
   hal_mcu::InstructionCounter::start();
   const std::uint64_t cal = hal_mcu::InstructionCounter::calibrate();
@@ -76,15 +54,8 @@ extern "C" int mcu_main() {
   line.str("), max |out| ");
   hal_mcu::sci(line, s.max_abs_output).str(", vector bytes ");
   line.u64(sizeof(vectors::kInput) + sizeof(vectors::kOutput));
-#ifdef MC_GOLDEN_HEAP_TRAP
-  const std::uint32_t heap_calls = g_heap_calls;
-  line.str(", heap calls ").u64(heap_calls);
-#else
-  const std::uint32_t heap_calls = 0;
-#endif
-  const bool pass = s.failures == 0U && heap_calls == 0U;
+  const bool pass = s.failures == 0U;
   line.str(pass ? ": PASS" : ": FAIL");
   line.emit(g_log, pass ? hal::LogLevel::kInfo : hal::LogLevel::kError);
-  if (heap_calls != 0U) return 90;
   return s.failures > 100U ? 100 : static_cast<int>(s.failures);
 }

@@ -39,7 +39,11 @@ HexapodController::HexapodController(Law law, const LawGains& gains, const Nomin
   mp.bottomRightCorner<3, 3>() = io;
   const Eigen::LLT<models::hexapod::Mat6> llt(mp);
   if (p(0) > 0.0 && llt.info() == Eigen::Success) {
-    mp_inv_ = llt.solve(models::hexapod::Mat6::Identity());
+    // column by column: vector right-hand sides keep Eigen's solves unrolled and heap-free
+    // (see models/hexapod evaluate())
+    for (int c = 0; c < 6; ++c) {
+      mp_inv_.col(c) = llt.solve(models::hexapod::Vec6::Unit(c));
+    }
     if (!mp_inv_.allFinite()) mp_inv_.setZero();
   }
   const bool prime = law == Law::kPSmPrime;

@@ -184,7 +184,12 @@ void evaluate(const Kinematics& k, const Motion& m, Evaluation& out) {
   const Eigen::PartialPivLU<Mat6> lu(out.k.transpose());
   const double det = std::abs(lu.determinant());
   if (!(det > 1e-9)) ok = false;
-  const Eigen::Matrix<double, 6, kRigidParams + 2> sol = lu.solve(rhs);
+  // One solve per column: a fixed-size vector right-hand side takes Eigen's completely unrolled
+  // triangular solves, while a matrix one goes through the blocked solver, whose fallback for a
+  // missing work buffer references malloc (dead with fixed sizes, but the MCU images' link-time
+  // heap check cannot tell).
+  Eigen::Matrix<double, 6, kRigidParams + 2> sol;
+  for (int c = 0; c < kRigidParams + 2; ++c) sol.col(c) = lu.solve(rhs.col(c));
   out.a = sol.leftCols<kRigidParams>();
   out.af.setZero();
   out.af.col(0) = sol.col(kRigidParams);
