@@ -3,28 +3,38 @@
 
 #include <cmath>
 
+// The float instantiation must compute in float: no silent promotion to double.
+#pragma GCC diagnostic error "-Wdouble-promotion"
+
 namespace models::hexapod {
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-Mat3 skew(const Vec3& w) {
-  Mat3 s;
-  s << 0.0, -w.z(), w.y(), w.z(), 0.0, -w.x(), -w.y(), w.x(), 0.0;
+template <class S>
+Mat3T<S> skew(const Vec3T<S>& w) {
+  const S z(0);
+  Mat3T<S> s;
+  s << z, -w.z(), w.y(), w.z(), z, -w.x(), -w.y(), w.x(), z;
   return s;
 }
 
 /// I w for the inertia vector [Ixx, Ixy, Ixz, Iyy, Iyz, Izz]: I w = L(w) Ivec.
-Eigen::Matrix<double, 3, 6> inertia_map(const Vec3& w) {
-  Eigen::Matrix<double, 3, 6> l;
-  l << w.x(), w.y(), w.z(), 0.0, 0.0, 0.0,  //
-      0.0, w.x(), 0.0, w.y(), w.z(), 0.0,   //
-      0.0, 0.0, w.x(), 0.0, w.y(), w.z();
+template <class S>
+Eigen::Matrix<S, 3, 6> inertia_map(const Vec3T<S>& w) {
+  const S z(0);
+  Eigen::Matrix<S, 3, 6> l;
+  l << w.x(), w.y(), w.z(), z, z, z,  //
+      z, w.x(), z, w.y(), w.z(), z,   //
+      z, z, w.x(), z, w.y(), w.z();
   return l;
 }
 
-double sgn(double v) { return v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0); }
+template <class S>
+S sgn(S v) {
+  return v > S(0) ? S(1) : (v < S(0) ? S(-1) : S(0));
+}
 
 }  // namespace
 
@@ -92,82 +102,95 @@ FrictionParams friction_parameters(const FrictionModel& f) {
   return p;
 }
 
-void inverse_kinematics(const Kinematics& k, const Pose& x, Vec6& q, std::array<Vec3, kStruts>& u,
-                        std::array<Vec3, kStruts>& r) {
+template <class S>
+void inverse_kinematics(const KinematicsT<S>& k, const PoseT<S>& x, Vec6T<S>& q,
+                        std::array<Vec3T<S>, kStruts>& u, std::array<Vec3T<S>, kStruts>& r) {
+  using V3 = Vec3T<S>;
   for (std::size_t j = 0; j < kStruts; ++j) {
     r[j] = x.r * k.pp[j];
-    const Vec3 l = x.o + r[j] - k.b[j];
-    const double n = l.norm();
+    const V3 l = x.o + r[j] - k.b[j];
+    const S n = l.norm();
     q(static_cast<Eigen::Index>(j)) = n;
-    u[j] = n > 0.0 ? Vec3(l / n) : Vec3::UnitZ();
+    u[j] = n > S(0) ? V3(l / n) : V3::UnitZ();
   }
 }
 
-void strut_velocity_map(const std::array<Vec3, kStruts>& u, const std::array<Vec3, kStruts>& r,
-                        Mat6& k) {
+template <class S>
+void strut_velocity_map(const std::array<Vec3T<S>, kStruts>& u,
+                        const std::array<Vec3T<S>, kStruts>& r, Mat6T<S>& k) {
   for (std::size_t j = 0; j < kStruts; ++j) {
     const auto row = static_cast<Eigen::Index>(j);
-    k.block<1, 3>(row, 0) = u[j].transpose();
-    k.block<1, 3>(row, 3) = r[j].cross(u[j]).transpose();
+    k.template block<1, 3>(row, 0) = u[j].transpose();
+    k.template block<1, 3>(row, 3) = r[j].cross(u[j]).transpose();
   }
 }
 
-void wrench_regressor(const Motion& m, RigidRegressor& w) {
-  const Vec3 omega = m.v.tail<3>();
-  const Vec3 ao = m.a.head<3>();
-  const Vec3 alpha = m.a.tail<3>();
-  const Vec3 ag = ao + Vec3(0.0, 0.0, kGravity);  // a_o - g
-  const Mat3 so = skew(omega);
-  const Mat3& rot = m.x.r;
-  const Vec3 op = rot.transpose() * omega;
-  const Vec3 ap = rot.transpose() * alpha;
+template <class S>
+void wrench_regressor(const MotionT<S>& m, RigidRegressorT<S>& w) {
+  using V3 = Vec3T<S>;
+  using M3 = Mat3T<S>;
+  const V3 omega = m.v.template tail<3>();
+  const V3 ao = m.a.template head<3>();
+  const V3 alpha = m.a.template tail<3>();
+  const V3 ag = ao + V3(S(0), S(0), static_cast<S>(kGravity));  // a_o - g
+  const M3 so = skew<S>(omega);
+  const M3& rot = m.x.r;
+  const V3 op = rot.transpose() * omega;
+  const V3 ap = rot.transpose() * alpha;
   w.setZero();
   // mass: F = m (a_o - g)
-  w.block<3, 1>(0, 0) = ag;
+  w.template block<3, 1>(0, 0) = ag;
   // first moment h (in P): F += ([alpha]x + [omega]x^2) R h, N += (R h) x (a_o - g)
-  w.block<3, 3>(0, 1) = (skew(alpha) + so * so) * rot;
-  w.block<3, 3>(3, 1) = -skew(ag) * rot;
+  w.template block<3, 3>(0, 1) = (skew<S>(alpha) + so * so) * rot;
+  w.template block<3, 3>(3, 1) = -skew<S>(ag) * rot;
   // inertia about o (in P): N += R (I alpha_P + omega_P x I omega_P)
-  w.block<3, 6>(3, 4) = rot * (inertia_map(ap) + skew(op) * inertia_map(op));
+  w.template block<3, 6>(3, 4) = rot * (inertia_map<S>(ap) + skew<S>(op) * inertia_map<S>(op));
 }
 
-void evaluate(const Kinematics& k, const Motion& m, Evaluation& out) {
-  inverse_kinematics(k, m.x, out.q, out.u, out.r);
-  strut_velocity_map(out.u, out.r, out.k);
-  const Vec3 vo = m.v.head<3>();
-  const Vec3 omega = m.v.tail<3>();
-  const Vec3 ao = m.a.head<3>();
-  const Vec3 alpha = m.a.tail<3>();
+template <class S>
+void evaluate(const KinematicsT<S>& k, const MotionT<S>& m, EvaluationT<S>& out) {
+  using V3 = Vec3T<S>;
+  using V6 = Vec6T<S>;
+  inverse_kinematics<S>(k, m.x, out.q, out.u, out.r);
+  strut_velocity_map<S>(out.u, out.r, out.k);
+  const V3 vo = m.v.template head<3>();
+  const V3 omega = m.v.template tail<3>();
+  const V3 ao = m.a.template head<3>();
+  const V3 alpha = m.a.template tail<3>();
   bool ok = true;
 
   // Twist-space rows of the passive joint rates (alphadot = g_a . v, betadot = g_b . v) and the
   // strut velocities and accelerations.
-  Vec6 ga_sum = Vec6::Zero();
-  Vec6 gb_sum = Vec6::Zero();
+  V6 ga_sum = V6::Zero();
+  V6 gb_sum = V6::Zero();
   for (std::size_t j = 0; j < kStruts; ++j) {
     const auto i = static_cast<Eigen::Index>(j);
-    const Vec3& u = out.u[j];
-    const Vec3& r = out.r[j];
-    const double q = out.q(i);
-    const Vec3 ld = vo + omega.cross(r);
-    const Vec3 ldd = ao + alpha.cross(r) + omega.cross(omega.cross(r));
-    const double qd = u.dot(ld);
+    const V3& u = out.u[j];
+    const V3& r = out.r[j];
+    const S q = out.q(i);
+    const V3 ld = vo + omega.cross(r);
+    const V3 ldd = ao + alpha.cross(r) + omega.cross(omega.cross(r));
+    const S qd = u.dot(ld);
     out.qd(i) = qd;
     out.qdd(i) = u.dot(ldd) + (ld.squaredNorm() - qd * qd) / q;
 
-    const Vec3 ua = u.cross(k.alpha_axis[j]);
-    const double ua2 = ua.squaredNorm();
-    if (q < 1e-6 || ua2 < 1e-12) {
+    const V3 ua = u.cross(k.alpha_axis[j]);
+    const S ua2 = ua.squaredNorm();
+    if (q < S(1e-6) || ua2 < S(1e-12)) {
       ok = false;
       continue;
     }
-    const Vec3 eb = ua / std::sqrt(ua2);
+    const V3 eb = ua / std::sqrt(ua2);
     // w . l' = [w^T, (r x w)^T] v
-    const Vec3 wa = -ua / (q * ua2);
-    const Vec3 wb = eb.cross(u) / q;
-    Vec6 ga, gb;
-    ga << wa, r.cross(wa);
-    gb << wb, r.cross(wb);
+    const V3 wa = -ua / (q * ua2);
+    const V3 wb = eb.cross(u) / q;
+    // (block copies rather than a comma initializer: gcc 12 misreads the latter's float SSE
+    // loads of a 3-vector as out of bounds)
+    V6 ga, gb;
+    ga.template head<3>() = wa;
+    ga.template tail<3>() = r.cross(wa);
+    gb.template head<3>() = wb;
+    gb.template tail<3>() = r.cross(wb);
     out.alpha_rate(i) = ga.dot(m.v);
     out.beta_rate(i) = gb.dot(m.v);
     ga_sum += sgn(out.alpha_rate(i)) * ga;
@@ -175,22 +198,22 @@ void evaluate(const Kinematics& k, const Motion& m, Evaluation& out) {
   }
 
   // J^T (.) = K^-T (.): one LU of K^T for the 10 rigid columns and the 2 passive-joint columns.
-  RigidRegressor w;
-  wrench_regressor(m, w);
-  Eigen::Matrix<double, 6, kRigidParams + 2> rhs;
-  rhs.leftCols<kRigidParams>() = w;
+  RigidRegressorT<S> w;
+  wrench_regressor<S>(m, w);
+  Eigen::Matrix<S, 6, kRigidParams + 2> rhs;
+  rhs.template leftCols<kRigidParams>() = w;
   rhs.col(kRigidParams) = ga_sum;
   rhs.col(kRigidParams + 1) = gb_sum;
-  const Eigen::PartialPivLU<Mat6> lu(out.k.transpose());
-  const double det = std::abs(lu.determinant());
-  if (!(det > 1e-9)) ok = false;
+  const Eigen::PartialPivLU<Mat6T<S>> lu(out.k.transpose());
+  const S det = std::abs(lu.determinant());
+  if (!(det > S(1e-9))) ok = false;
   // One solve per column: a fixed-size vector right-hand side takes Eigen's completely unrolled
   // triangular solves, while a matrix one goes through the blocked solver, whose fallback for a
   // missing work buffer references malloc (dead with fixed sizes, but the MCU images' link-time
   // heap check cannot tell).
-  Eigen::Matrix<double, 6, kRigidParams + 2> sol;
+  Eigen::Matrix<S, 6, kRigidParams + 2> sol;
   for (int c = 0; c < kRigidParams + 2; ++c) sol.col(c) = lu.solve(rhs.col(c));
-  out.a = sol.leftCols<kRigidParams>();
+  out.a = sol.template leftCols<kRigidParams>();
   out.af.setZero();
   out.af.col(0) = sol.col(kRigidParams);
   out.af.col(1) = sol.col(kRigidParams + 1);
@@ -200,5 +223,21 @@ void evaluate(const Kinematics& k, const Motion& m, Evaluation& out) {
   }
   out.valid = ok && out.a.allFinite() && out.af.allFinite();
 }
+
+template void inverse_kinematics<double>(const Kinematics&, const Pose&, Vec6&,
+                                         std::array<Vec3, kStruts>&, std::array<Vec3, kStruts>&);
+template void strut_velocity_map<double>(const std::array<Vec3, kStruts>&,
+                                         const std::array<Vec3, kStruts>&, Mat6&);
+template void evaluate<double>(const Kinematics&, const Motion&, Evaluation&);
+template void wrench_regressor<double>(const Motion&, RigidRegressor&);
+
+template void inverse_kinematics<float>(const KinematicsT<float>&, const PoseT<float>&,
+                                        Vec6T<float>&, std::array<Vec3T<float>, kStruts>&,
+                                        std::array<Vec3T<float>, kStruts>&);
+template void strut_velocity_map<float>(const std::array<Vec3T<float>, kStruts>&,
+                                        const std::array<Vec3T<float>, kStruts>&, Mat6T<float>&);
+template void evaluate<float>(const KinematicsT<float>&, const MotionT<float>&,
+                              EvaluationT<float>&);
+template void wrench_regressor<float>(const MotionT<float>&, RigidRegressorT<float>&);
 
 }  // namespace models::hexapod

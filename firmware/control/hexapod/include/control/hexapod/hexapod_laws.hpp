@@ -158,10 +158,20 @@ enum Telemetry : std::size_t {
   kTelemetryCount = 24
 };
 
-class HexapodController final : public runtime::ControlLaw {
+/// Scalar type S (issue 8): the model, the observer, (36)-(38) and every state in S; gains, the
+/// nominal model's parameters, time, ControlInput/ControlOutput and telemetry stay double (cast
+/// at the boundary). HexapodController is the double instantiation.
+template <class S>
+class HexapodControllerT final : public runtime::ControlLaw {
  public:
-  HexapodController(Law law, const LawGains& gains, const NominalModel& model,
-                    const HexapodTrajectory& trajectory);
+  using V3 = models::hexapod::Vec3T<S>;
+  using V6 = models::hexapod::Vec6T<S>;
+  using M3 = models::hexapod::Mat3T<S>;
+  using M6 = models::hexapod::Mat6T<S>;
+  using FP = models::hexapod::FrictionParamsT<S>;
+
+  HexapodControllerT(Law law, const LawGains& gains, const NominalModel& model,
+                     const HexapodTrajectory& trajectory);
 
   [[nodiscard]] std::size_t axis_count() const override { return 6; }
   [[nodiscard]] std::span<const char* const> telemetry_names() const override;
@@ -175,75 +185,80 @@ class HexapodController final : public runtime::ControlLaw {
   [[nodiscard]] const FrictionArray& eps() const { return eps_; }
   [[nodiscard]] const FrictionArray& ki_sm() const { return ki_; }
   /// State after the last update (for tests and plots).
-  [[nodiscard]] const models::hexapod::Vec6& qhat() const { return qhat_; }
-  [[nodiscard]] const models::hexapod::Vec6& qhat_dot() const { return qhat_dot_; }
+  [[nodiscard]] const V6& qhat() const { return qhat_; }
+  [[nodiscard]] const V6& qhat_dot() const { return qhat_dot_; }
   /// s1 - s2 as used by the law (predicted over the latency when latency_periods > 0).
-  [[nodiscard]] const models::hexapod::Vec6& sigma() const { return sigma_; }
-  [[nodiscard]] const models::hexapod::FrictionParams& y_f() const { return yf_; }
-  [[nodiscard]] const models::hexapod::FrictionParams& u_f() const { return uf_; }
-  [[nodiscard]] const models::hexapod::FrictionParams& integral() const { return integral_; }
+  [[nodiscard]] const V6& sigma() const { return sigma_; }
+  [[nodiscard]] const FP& y_f() const { return yf_; }
+  [[nodiscard]] const FP& u_f() const { return uf_; }
+  [[nodiscard]] const FP& integral() const { return integral_; }
   [[nodiscard]] std::uint32_t layer_mask() const { return layer_mask_; }
-  [[nodiscard]] const models::hexapod::Vec6& u_c() const { return uc_; }
+  [[nodiscard]] const V6& u_c() const { return uc_; }
   /// The model evaluation of the desired motion the law used (at t + latency_periods T).
-  [[nodiscard]] const models::hexapod::Evaluation& desired() const { return ev_; }
+  [[nodiscard]] const models::hexapod::EvaluationT<S>& desired() const { return ev_; }
   /// Desired strut lengths and velocities at the measurement time t of the last update (equal to
   /// desired().q / .qd when latency_periods = 0): the reference of the recorded error.
-  [[nodiscard]] const models::hexapod::Vec6& reference_q() const { return ref_q_; }
-  [[nodiscard]] const models::hexapod::Vec6& reference_qd() const { return ref_qd_; }
+  [[nodiscard]] const V6& reference_q() const { return ref_q_; }
+  [[nodiscard]] const V6& reference_qd() const { return ref_qd_; }
   /// The compensated latency (LawGains::latency_periods, clamped).
   [[nodiscard]] int latency_periods() const { return latency_; }
   [[nodiscard]] std::uint64_t invalid_model_cycles() const { return invalid_; }
 
   /// (37)-(38) alone: u_f from Y_f, updating the in-layer integrals by dt (exposed for tests).
-  void robust_correction(const models::hexapod::FrictionParams& yf, double dt);
+  void robust_correction(const FP& yf, S dt);
 
  private:
   void evaluate_desired(double t);
   /// q_a,d and qdot_a,d at the measurement time t (IK and K only), when latency_ > 0.
   void evaluate_reference(double t);
   /// The error and its rate predicted over the latency (kModel: the in-flight commands).
-  void predict(const models::hexapod::Vec6& e, const models::hexapod::Vec6& edot, double dt,
-               models::hexapod::Vec6& ep, models::hexapod::Vec6& edot_p) const;
+  void predict(const V6& e, const V6& edot, S dt, V6& ep, V6& edot_p) const;
   void fill_telemetry(std::span<double> tel) const;
 
   Law law_;
   LawGains gains_;
-  NominalModel model_;
-  HexapodTrajectory traj_;
+  models::hexapod::KinematicsT<S> kin_;  ///< the nominal model in S
+  models::hexapod::RigidParamsT<S> p_hat_;
+  FP pf_bar_;
+  HexapodTrajectoryT<S> traj_;
   FrictionArray eps_{};
   FrictionArray ki_{};
 
   int latency_ = 0;
   /// Commands in flight (their non-feedforward parts du = u - u_C), ring of latency_ entries;
   /// inflight_head_ is the oldest (the one acting next).
-  std::array<models::hexapod::Vec6, kMaxLatencyPeriods> inflight_{};
+  std::array<V6, kMaxLatencyPeriods> inflight_{};
   int inflight_head_ = 0;
   /// Inverse of the platform's spatial inertia at o in P from p_hat (zero when p_hat has no
   /// positive-definite inertia: then the model predictor adds nothing).
-  models::hexapod::Mat6 mp_inv_ = models::hexapod::Mat6::Zero();
-  models::hexapod::Motion desired_{};
-  models::hexapod::Evaluation ev_{};
-  models::hexapod::Motion ref_motion_{};  ///< desired motion at the measurement time
-  models::hexapod::Vec6 ref_q_ = models::hexapod::Vec6::Zero();
-  models::hexapod::Vec6 ref_qd_ = models::hexapod::Vec6::Zero();
-  models::hexapod::Vec6 uc_ = models::hexapod::Vec6::Zero();
-  models::hexapod::Vec6 ur_ = models::hexapod::Vec6::Zero();
+  M6 mp_inv_ = M6::Zero();
+  models::hexapod::MotionT<S> desired_{};
+  models::hexapod::EvaluationT<S> ev_{};
+  models::hexapod::MotionT<S> ref_motion_{};  ///< desired motion at the measurement time
+  V6 ref_q_ = V6::Zero();
+  V6 ref_qd_ = V6::Zero();
+  V6 uc_ = V6::Zero();
+  V6 ur_ = V6::Zero();
   // observer (16)
-  models::hexapod::Vec6 qhat_ = models::hexapod::Vec6::Zero();
-  models::hexapod::Vec6 dq_ = models::hexapod::Vec6::Zero();  ///< qhat - q_a,d
-  models::hexapod::Vec6 dz_ = models::hexapod::Vec6::Zero();  ///< z - qdot_a,d
-  models::hexapod::Vec6 qhat_dot_ = models::hexapod::Vec6::Zero();
-  models::hexapod::Vec6 sigma_ = models::hexapod::Vec6::Zero();  ///< s1 - s2
+  V6 qhat_ = V6::Zero();
+  V6 dq_ = V6::Zero();  ///< qhat - q_a,d
+  V6 dz_ = V6::Zero();  ///< z - qdot_a,d
+  V6 qhat_dot_ = V6::Zero();
+  V6 sigma_ = V6::Zero();  ///< s1 - s2
   // CF-FF
-  models::hexapod::Vec6 q_prev_ = models::hexapod::Vec6::Zero();
-  models::hexapod::Vec6 e_int_ = models::hexapod::Vec6::Zero();
+  V6 q_prev_ = V6::Zero();
+  V6 e_int_ = V6::Zero();
   // P-SM
-  models::hexapod::FrictionParams yf_ = models::hexapod::FrictionParams::Zero();
-  models::hexapod::FrictionParams uf_ = models::hexapod::FrictionParams::Zero();
-  models::hexapod::FrictionParams integral_ = models::hexapod::FrictionParams::Zero();
+  FP yf_ = FP::Zero();
+  FP uf_ = FP::Zero();
+  FP integral_ = FP::Zero();
   std::uint32_t layer_mask_ = 0;
   std::uint64_t invalid_ = 0;
   bool started_ = false;
 };
+
+using HexapodController = HexapodControllerT<double>;
+extern template class HexapodControllerT<double>;
+extern template class HexapodControllerT<float>;
 
 }  // namespace control::hexapod

@@ -33,15 +33,22 @@ struct TaskSpec {
   models::hexapod::Vec3 offset = models::hexapod::Vec3(0.004, 0.004, 0.003);
 };
 
-class HexapodTrajectory {
+/// Scalar type S (issue 8): the motion is computed in S from the motion time t - hold_s (time and
+/// the task description stay double); HexapodTrajectory is the double instantiation.
+template <class S>
+class HexapodTrajectoryT {
  public:
-  explicit HexapodTrajectory(const TaskSpec& spec = TaskSpec{}) : spec_(spec) {}
+  explicit HexapodTrajectoryT(const TaskSpec& spec = TaskSpec{}) : spec_(spec) {}
   [[nodiscard]] const TaskSpec& spec() const { return spec_; }
   /// Desired motion at time t since the start of RUN (t < 0 is treated as 0).
-  void at(double t, models::hexapod::Motion& out) const;
+  void at(double t, models::hexapod::MotionT<S>& out) const;
 
  private:
   TaskSpec spec_;
 };
+
+using HexapodTrajectory = HexapodTrajectoryT<double>;
+extern template class HexapodTrajectoryT<double>;
+extern template class HexapodTrajectoryT<float>;
 
 }  // namespace control::hexapod

@@ -62,14 +62,34 @@ inline constexpr int kRigidParams = 10;
 inline constexpr int kFrictionParams = 14;
 inline constexpr double kGravity = 9.81;
 
-using Vec3 = Eigen::Vector3d;
-using Vec6 = Eigen::Matrix<double, 6, 1>;
-using Mat3 = Eigen::Matrix3d;
-using Mat6 = Eigen::Matrix<double, 6, 6>;
-using RigidParams = Eigen::Matrix<double, kRigidParams, 1>;
-using FrictionParams = Eigen::Matrix<double, kFrictionParams, 1>;
-using RigidRegressor = Eigen::Matrix<double, 6, kRigidParams>;
-using FrictionRegressor = Eigen::Matrix<double, 6, kFrictionParams>;
+// Scalar type S (issue 8): every type below is a template on S with the old name its double
+// instantiation (bit-identical); the geometry, mass and friction descriptions and the parameter
+// functions stay double (the runtime boundary), a float model is cast from them.
+template <class S>
+using Vec3T = Eigen::Matrix<S, 3, 1>;
+template <class S>
+using Vec6T = Eigen::Matrix<S, 6, 1>;
+template <class S>
+using Mat3T = Eigen::Matrix<S, 3, 3>;
+template <class S>
+using Mat6T = Eigen::Matrix<S, 6, 6>;
+template <class S>
+using RigidParamsT = Eigen::Matrix<S, kRigidParams, 1>;
+template <class S>
+using FrictionParamsT = Eigen::Matrix<S, kFrictionParams, 1>;
+template <class S>
+using RigidRegressorT = Eigen::Matrix<S, 6, kRigidParams>;
+template <class S>
+using FrictionRegressorT = Eigen::Matrix<S, 6, kFrictionParams>;
+
+using Vec3 = Vec3T<double>;
+using Vec6 = Vec6T<double>;
+using Mat3 = Mat3T<double>;
+using Mat6 = Mat6T<double>;
+using RigidParams = RigidParamsT<double>;
+using FrictionParams = FrictionParamsT<double>;
+using RigidRegressor = RigidRegressorT<double>;
+using FrictionRegressor = FrictionRegressorT<double>;
 
 /// Geometry (contract defaults).
 struct Geometry {
@@ -106,39 +126,61 @@ struct FrictionModel {
 };
 
 /// Joint positions: base joints b_j in B, platform joints pP_j in P, alpha axes in B.
-struct Kinematics {
-  double z_home = 0.45;  ///< home height (the strut lengths q0_j of the lumped masses)
-  std::array<Vec3, kStruts> b;
-  std::array<Vec3, kStruts> pp;
-  std::array<Vec3, kStruts> alpha_axis;
+template <class S>
+struct KinematicsT {
+  S z_home = S(0.45);  ///< home height (the strut lengths q0_j of the lumped masses)
+  std::array<Vec3T<S>, kStruts> b;
+  std::array<Vec3T<S>, kStruts> pp;
+  std::array<Vec3T<S>, kStruts> alpha_axis;
+
+  /// The same joints in scalar type T (each coordinate rounded once).
+  template <class T>
+  [[nodiscard]] KinematicsT<T> cast() const {
+    KinematicsT<T> k;
+    k.z_home = static_cast<T>(z_home);
+    for (std::size_t j = 0; j < kStruts; ++j) {
+      k.b[j] = b[j].template cast<T>();
+      k.pp[j] = pp[j].template cast<T>();
+      k.alpha_axis[j] = alpha_axis[j].template cast<T>();
+    }
+    return k;
+  }
 };
 
-struct Pose {
-  Vec3 o = Vec3::Zero();
-  Mat3 r = Mat3::Identity();
+template <class S>
+struct PoseT {
+  Vec3T<S> o = Vec3T<S>::Zero();
+  Mat3T<S> r = Mat3T<S>::Identity();
 };
 
 /// A motion sample: pose, twist (do/dt, omega) and its time derivative, all in B.
-struct Motion {
-  Pose x;
-  Vec6 v = Vec6::Zero();
-  Vec6 a = Vec6::Zero();
+template <class S>
+struct MotionT {
+  PoseT<S> x;
+  Vec6T<S> v = Vec6T<S>::Zero();
+  Vec6T<S> a = Vec6T<S>::Zero();
 };
 
 /// Everything the laws need from one model evaluation (preallocated by the caller).
-struct Evaluation {
-  Vec6 q = Vec6::Zero();                      ///< strut lengths [m]
-  Vec6 qd = Vec6::Zero();                     ///< strut velocities K v [m/s]
-  Vec6 qdd = Vec6::Zero();                    ///< strut accelerations [m/s^2]
-  std::array<Vec3, kStruts> u{};              ///< strut unit vectors
-  std::array<Vec3, kStruts> r{};              ///< R pP_j
-  Mat6 k = Mat6::Zero();                      ///< qdot_a = K v (the inverse of the paper's J)
-  RigidRegressor a = RigidRegressor::Zero();  ///< A(x, v, a) of (10)
-  FrictionRegressor af = FrictionRegressor::Zero();  ///< A_f(x, v, a) of (34)
-  Vec6 alpha_rate = Vec6::Zero();                    ///< passive joint rates alphadot_j [rad/s]
-  Vec6 beta_rate = Vec6::Zero();                     ///< betadot_j [rad/s]
+template <class S>
+struct EvaluationT {
+  Vec6T<S> q = Vec6T<S>::Zero();      ///< strut lengths [m]
+  Vec6T<S> qd = Vec6T<S>::Zero();     ///< strut velocities K v [m/s]
+  Vec6T<S> qdd = Vec6T<S>::Zero();    ///< strut accelerations [m/s^2]
+  std::array<Vec3T<S>, kStruts> u{};  ///< strut unit vectors
+  std::array<Vec3T<S>, kStruts> r{};  ///< R pP_j
+  Mat6T<S> k = Mat6T<S>::Zero();      ///< qdot_a = K v (the inverse of the paper's J)
+  RigidRegressorT<S> a = RigidRegressorT<S>::Zero();         ///< A(x, v, a) of (10)
+  FrictionRegressorT<S> af = FrictionRegressorT<S>::Zero();  ///< A_f(x, v, a) of (34)
+  Vec6T<S> alpha_rate = Vec6T<S>::Zero();  ///< passive joint rates alphadot_j [rad/s]
+  Vec6T<S> beta_rate = Vec6T<S>::Zero();   ///< betadot_j [rad/s]
   bool valid = false;  ///< false when K is (near) singular or a strut is degenerate
 };
+
+using Kinematics = KinematicsT<double>;
+using Pose = PoseT<double>;
+using Motion = MotionT<double>;
+using Evaluation = EvaluationT<double>;
 
 /// The 10 rigid-body parameters identified against the machine (the image's default p_hat,
 /// model.p_hat_identified = 1): least squares of A(x, v, a) against the actuator forces of the
@@ -161,17 +203,30 @@ inline constexpr std::array<double, kRigidParams> kIdentifiedRigidParams = {
 [[nodiscard]] FrictionParams friction_parameters(const FrictionModel& f);
 
 /// Strut lengths, unit vectors and r_j of a pose (inverse kinematics).
-void inverse_kinematics(const Kinematics& k, const Pose& x, Vec6& q, std::array<Vec3, kStruts>& u,
-                        std::array<Vec3, kStruts>& r);
+template <class S>
+void inverse_kinematics(const KinematicsT<S>& k, const PoseT<S>& x, Vec6T<S>& q,
+                        std::array<Vec3T<S>, kStruts>& u, std::array<Vec3T<S>, kStruts>& r);
 /// Strut velocity map K (qdot_a = K v) from unit vectors and r_j.
-void strut_velocity_map(const std::array<Vec3, kStruts>& u, const std::array<Vec3, kStruts>& r,
-                        Mat6& k);
+template <class S>
+void strut_velocity_map(const std::array<Vec3T<S>, kStruts>& u,
+                        const std::array<Vec3T<S>, kStruts>& r, Mat6T<S>& k);
 
 /// Full evaluation on one motion sample: IK, K, actuator velocities and accelerations, the rigid
 /// regressor A (6 x 10) and the friction regressor A_f (6 x 14). No allocation.
-void evaluate(const Kinematics& k, const Motion& m, Evaluation& out);
+template <class S>
+void evaluate(const KinematicsT<S>& k, const MotionT<S>& m, EvaluationT<S>& out);
 
 /// Rigid-body wrench regressor W (6 x 10) at P's origin (force, moment in B): w = W p.
-void wrench_regressor(const Motion& m, RigidRegressor& w);
+template <class S>
+void wrench_regressor(const MotionT<S>& m, RigidRegressorT<S>& w);
+
+// Instantiated for double and float in hexapod_model.cpp.
+extern template void inverse_kinematics<double>(const Kinematics&, const Pose&, Vec6&,
+                                                std::array<Vec3, kStruts>&,
+                                                std::array<Vec3, kStruts>&);
+extern template void strut_velocity_map<double>(const std::array<Vec3, kStruts>&,
+                                                const std::array<Vec3, kStruts>&, Mat6&);
+extern template void evaluate<double>(const Kinematics&, const Motion&, Evaluation&);
+extern template void wrench_regressor<double>(const Motion&, RigidRegressor&);
 
 }  // namespace models::hexapod
