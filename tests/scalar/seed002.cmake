@@ -1,0 +1,1 @@
+# Seed 002's impedance laws in float beside double.
