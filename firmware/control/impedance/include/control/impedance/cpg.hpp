@@ -22,6 +22,9 @@
 //   q_d = r_0 + sum_j r_j sin(w_j t + s_j),
 // with t the time since reset(); its first and second derivatives follow from the states by the
 // chain rule (psi_j = w_j t + s_j, psi' = w' t + w + s', psi'' = w'' t + 2 w' + s'').
+// The time t is kept in double whatever S (the runtime's time is double): summed in float, the
+// 1 ms steps would round by up to half an ulp of t each (0.42 ulp = 0.4 us per step between 8 and
+// 16 s), a phase drift of some 3 ms of time per 8 s; t is rounded to S only where psi is formed.
 #pragma once
 
 #include <cmath>
@@ -117,7 +120,7 @@ class Cpg {
   /// Start values: offset r_0 = q0, amplitudes 0, phases at their targets, frequencies at
   /// omega_ratio * Omega_j; every rate zero; t = 0.
   void reset(S q0, S omega_ratio = S(1)) {
-    t_ = S(0);
+    t_ = 0.0;
     r0_ = CpgState<S>{q0, S(0)};
     for (std::size_t j = 0; j < n_; ++j) {
       r_[j] = CpgState<S>{S(0), S(0)};
@@ -132,13 +135,14 @@ class Cpg {
     o.q = r0_.x;
     o.qd = r0_.xd;
     o.qdd = r0_.accel(r0_target_, g0_);
+    const S t = static_cast<S>(t_);
     for (std::size_t j = 0; j < n_; ++j) {
       const S wdd = w_[j].accel(omega_target_[j], g_);
       const S sdd = s_[j].accel(s_target_[j], g_);
       const S rdd = r_[j].accel(r_target_[j], g_);
-      const S psi = w_[j].x * t_ + s_[j].x;
-      const S psid = w_[j].xd * t_ + w_[j].x + s_[j].xd;
-      const S psidd = wdd * t_ + S(2) * w_[j].xd + sdd;
+      const S psi = w_[j].x * t + s_[j].x;
+      const S psid = w_[j].xd * t + w_[j].x + s_[j].xd;
+      const S psidd = wdd * t + S(2) * w_[j].xd + sdd;
       const S sp = std::sin(psi), cp = std::cos(psi);
       o.q += r_[j].x * sp;  // (2)
       o.qd += r_[j].xd * sp + r_[j].x * psid * cp;
@@ -148,19 +152,20 @@ class Cpg {
     return o;
   }
 
-  /// Advance (3)-(6) by dt.
-  void step(S dt) {
+  /// Advance (3)-(6) by dt [s] (the states in S, the time in double).
+  void step(double period) {
+    const S dt = static_cast<S>(period);
     r0_.step(r0_target_, g0_, dt);  // (6)
     for (std::size_t j = 0; j < n_; ++j) {
       w_[j].step(omega_target_[j], g_, dt);  // (3)
       s_[j].step(s_target_[j], g_, dt);      // (4)
       r_[j].step(r_target_[j], g_, dt);      // (5)
     }
-    t_ += dt;
+    t_ += period;
   }
 
   [[nodiscard]] std::size_t harmonics() const { return n_; }
-  [[nodiscard]] S time() const { return t_; }
+  [[nodiscard]] double time() const { return t_; }
   [[nodiscard]] S offset() const { return r0_.x; }
   [[nodiscard]] S amplitude(std::size_t j) const { return r_[j - 1].x; }
   [[nodiscard]] S phase(std::size_t j) const { return s_[j - 1].x; }
@@ -174,7 +179,7 @@ class Cpg {
   std::size_t n_ = 0;
   S g_ = S(10);
   S g0_ = S(10);
-  S t_ = S(0);
+  double t_ = 0.0;
   S r0_target_ = S(0);
   S omega_target_[MaxHarmonics] = {};
   S s_target_[MaxHarmonics] = {};

@@ -25,6 +25,8 @@
 // probe and 0.1 s window is nearly a quarter period: cos(theta) = 0.016, the gradient all but
 // vanishes. phi = theta restores it (tests/impedance/es_test.cpp). l_hat is kept in [l_min, l_max]
 // (the observer's Euler step needs l > dt / (2 lambda_min(M)), see disturbance_observer.hpp).
+// As in cpg.hpp the time t of the probe is kept in double whatever S (a float sum of 1 ms steps
+// drifts by some 0.4 us per step past 8 s); it is rounded to S where w t is formed.
 #pragma once
 
 #include <cmath>
@@ -144,18 +146,21 @@ class ExtremumSeeking {
     ell_hat_ = clamp(ell0);
     eta_ = j0;
     xi_ = S(0);
-    t_ = S(0);
+    t_ = 0.0;
   }
   /// The gain to apply now: l_hat + a sin(w t), inside the bounds.
-  [[nodiscard]] S applied() const { return clamp(ell_hat_ + p_.a * std::sin(p_.omega * t_)); }
-  /// One period with the cost J measured under applied().
-  void step(S J, S dt) {
-    const S demod = std::sin(p_.omega * t_ - p_.phase);
+  [[nodiscard]] S applied() const {
+    return clamp(ell_hat_ + p_.a * std::sin(p_.omega * static_cast<S>(t_)));
+  }
+  /// One period [s] with the cost J measured under applied().
+  void step(S J, double period) {
+    const S dt = static_cast<S>(period);
+    const S demod = std::sin(p_.omega * static_cast<S>(t_) - p_.phase);
     const S hp = J - eta_;                                             // J - eta
     eta_ += dt * p_.omega_h * hp;                                      // eta'
     xi_ += dt * (-p_.omega_l * xi_ + p_.omega_l * hp * p_.a * demod);  // xi'
     ell_hat_ = clamp(ell_hat_ + dt * p_.k * xi_);                      // l_hat' = k xi
-    t_ += dt;
+    t_ += period;
   }
   [[nodiscard]] S ell_hat() const { return ell_hat_; }
   [[nodiscard]] S eta() const { return eta_; }
@@ -170,7 +175,7 @@ class ExtremumSeeking {
   S ell_hat_ = S(1);
   S eta_ = S(0);
   S xi_ = S(0);
-  S t_ = S(0);
+  double t_ = 0.0;
 };
 
 }  // namespace control::impedance

@@ -28,6 +28,16 @@
 //   measured contact force), not in their stiffness.
 //
 // Torques are clamped to +-effort_limit (flagged). Nothing allocates.
+//
+// Scalar type (issue 8): TaskReferenceT<S>, ImpedanceEsControllerT<S> and
+// TorqueImpedanceControllerT<S> compute the law in S (double, or float for an MCU with a
+// single-precision FPU); TaskReference, ImpedanceEsController and TorqueImpedanceController are
+// the double instantiation, unchanged. The boundary stays double: ImpedanceParams (model, gains,
+// task) is given in double and rounded to S once (ImpedanceConstantsT), the task path and its
+// Fourier fit are computed in double at construction, the executive's ControlInput/ControlOutput,
+// the force sensor's reading and the telemetry are double and converted at entry and exit, and
+// the time (the law's, the CPG's and the probe's) stays double. Both instantiations are compiled
+// in impedance_laws.cpp.
 #pragma once
 
 #include <array>
@@ -127,34 +137,55 @@ inline constexpr const char* kNames[kCount] = {
 [[nodiscard]] inline std::span<const char* const> names() { return kNames; }
 }  // namespace telemetry
 
-/// The CPG of both joints built from the task (shared by all three laws).
-class TaskReference {
+/// The CPG of both joints built from the task (shared by all three laws). The raw joint
+/// trajectory and its Fourier fit (11)-(13) are computed once in double (task_path.hpp) and the
+/// coefficients rounded to S; the oscillators (2)-(6) run in S.
+template <class S>
+class TaskReferenceT {
  public:
-  explicit TaskReference(const ImpedanceParams& p);
-  void reset(const Eigen::Vector2d& q0);
+  explicit TaskReferenceT(const ImpedanceParams& p);
+  void reset(const Vec2<S>& q0);
   struct Sample {
-    Eigen::Vector2d q = Eigen::Vector2d::Zero();
-    Eigen::Vector2d qd = Eigen::Vector2d::Zero();
-    Eigen::Vector2d qdd = Eigen::Vector2d::Zero();
+    Vec2<S> q = Vec2<S>::Zero();
+    Vec2<S> qd = Vec2<S>::Zero();
+    Vec2<S> qdd = Vec2<S>::Zero();
   };
   [[nodiscard]] Sample sample() const;
   void step(double dt);
   [[nodiscard]] bool reachable() const { return reachable_; }
-  [[nodiscard]] const Cpg<double, kMaxHarmonics>& cpg(int joint) const { return cpg_[joint]; }
-  [[nodiscard]] const FourierFit<double, kMaxHarmonics>& fit(int joint) const {
-    return fit_[joint];
-  }
+  [[nodiscard]] const Cpg<S, kMaxHarmonics>& cpg(int joint) const { return cpg_[joint]; }
+  [[nodiscard]] const FourierFit<S, kMaxHarmonics>& fit(int joint) const { return fit_[joint]; }
 
  private:
-  FourierFit<double, kMaxHarmonics> fit_[2];
-  Cpg<double, kMaxHarmonics> cpg_[2];
+  FourierFit<S, kMaxHarmonics> fit_[2];
+  Cpg<S, kMaxHarmonics> cpg_[2];
   bool reachable_ = true;
 };
 
-class ImpedanceEsController final : public runtime::ControlLaw {
+/// The parameters of ImpedanceParams the laws' step uses, rounded to S once.
+template <class S>
+struct ImpedanceConstantsT {
+  explicit ImpedanceConstantsT(const ImpedanceParams& p);
+  Arm2Model<S> model;
+  Vec2<S> kz;
+  S kg;
+  S boundary_layer;
+  Vec2<S> pd;
+  Vec2<S> dd;
+  ForceWeight<S> force_weight;
+  S ell0;
+  EsParams<S> es;
+  S cost_lambda;
+  S cost_alpha;
+  S effort_limit;
+};
+
+template <class S>
+class ImpedanceEsControllerT final : public runtime::ControlLaw {
  public:
+  using Scalar = S;
   enum class Mode { kEs, kFixed };
-  ImpedanceEsController(const ImpedanceParams& p, Mode mode);
+  ImpedanceEsControllerT(const ImpedanceParams& p, Mode mode);
 
   /// The law alone at (q, qd) with period dt; returns the torque. `applied` (may be null) is
   /// the torque that acted on the arm over the last period, for the observer; without it the
@@ -162,17 +193,16 @@ class ImpedanceEsController final : public runtime::ControlLaw {
   /// unit tests' loop). On the bus a command acts from the next SYNC on, through the drive's
   /// torque response: update() passes the mean of the efforts the drives reported at the two
   /// ends of the period.
-  Eigen::Vector2d step(const Eigen::Vector2d& q, const Eigen::Vector2d& qd, double dt,
-                       const Eigen::Vector2d* applied = nullptr);
-  void reset(const Eigen::Vector2d& q0, const Eigen::Vector2d& qd0);
+  Vec2<S> step(const Vec2<S>& q, const Vec2<S>& qd, double dt, const Vec2<S>* applied = nullptr);
+  void reset(const Vec2<S>& q0, const Vec2<S>& qd0);
 
-  [[nodiscard]] const Eigen::Vector2d& w_hat() const { return w_hat_; }
-  [[nodiscard]] double ell() const { return ell_; }
-  [[nodiscard]] double cost() const { return cost_J_; }
-  [[nodiscard]] CostWindow<double, kMaxCostWindow>::Terms cost_terms() const {
+  [[nodiscard]] const Vec2<S>& w_hat() const { return w_hat_; }
+  [[nodiscard]] S ell() const { return ell_; }
+  [[nodiscard]] S cost() const { return cost_J_; }
+  [[nodiscard]] typename CostWindow<S, kMaxCostWindow>::Terms cost_terms() const {
     return cost_.mean();
   }
-  [[nodiscard]] const TaskReference& reference() const { return ref_; }
+  [[nodiscard]] const TaskReferenceT<S>& reference() const { return ref_; }
   [[nodiscard]] std::uint64_t effort_limited_cycles() const { return limited_cycles_; }
   [[nodiscard]] const ImpedanceParams& params() const { return p_; }
 
@@ -186,32 +216,37 @@ class ImpedanceEsController final : public runtime::ControlLaw {
 
  private:
   ImpedanceParams p_;
+  ImpedanceConstantsT<S> k_;
   Mode mode_;
-  TaskReference ref_;
-  DisturbanceObserver<double> obs_;
-  CostWindow<double, kMaxCostWindow> cost_;
-  ExtremumSeeking<double> es_;
-  Eigen::Vector2d q_prev_ = Eigen::Vector2d::Zero();
-  Eigen::Vector2d qd_prev_ = Eigen::Vector2d::Zero();
-  Eigen::Vector2d tau_prev_ = Eigen::Vector2d::Zero();
+  TaskReferenceT<S> ref_;
+  DisturbanceObserver<S> obs_;
+  CostWindow<S, kMaxCostWindow> cost_;
+  ExtremumSeeking<S> es_;
+  Vec2<S> q_prev_ = Vec2<S>::Zero();
+  Vec2<S> qd_prev_ = Vec2<S>::Zero();
+  Vec2<S> tau_prev_ = Vec2<S>::Zero();
   Eigen::Vector2d effort_prev_ = Eigen::Vector2d::Zero();
-  Eigen::Vector2d w_hat_ = Eigen::Vector2d::Zero();
+  Vec2<S> w_hat_ = Vec2<S>::Zero();
   bool have_prev_ = false;
   bool es_started_ = false;
-  double ell_ = 0.01;
+  S ell_ = S(0.01);
   double t_ = 0.0;
-  double cost_J_ = 0.0;
+  S cost_J_ = S(0);
   std::uint64_t limited_cycles_ = 0;
   std::array<double, telemetry::kCount> tel_{};
 };
 
-class TorqueImpedanceController final : public runtime::ControlLaw {
+template <class S>
+class TorqueImpedanceControllerT final : public runtime::ControlLaw {
  public:
-  TorqueImpedanceController(const ImpedanceParams& p, const ForceMeasurement* sensor);
+  using Scalar = S;
+  TorqueImpedanceControllerT(const ImpedanceParams& p, const ForceMeasurement* sensor);
 
-  Eigen::Vector2d step(const Eigen::Vector2d& q, const Eigen::Vector2d& qd, double dt);
-  void reset(const Eigen::Vector2d& q0);
-  [[nodiscard]] const TaskReference& reference() const { return ref_; }
+  /// The law alone at (q, qd) with period dt and the sensor's last tip force.
+  Vec2<S> step(const Vec2<S>& q, const Vec2<S>& qd, double dt);
+  void reset(const Vec2<S>& q0);
+  [[nodiscard]] const TaskReferenceT<S>& reference() const { return ref_; }
+  [[nodiscard]] std::uint64_t effort_limited_cycles() const { return limited_cycles_; }
 
   [[nodiscard]] std::size_t axis_count() const override { return 2; }
   [[nodiscard]] std::span<const char* const> telemetry_names() const override {
@@ -223,10 +258,24 @@ class TorqueImpedanceController final : public runtime::ControlLaw {
 
  private:
   ImpedanceParams p_;
+  ImpedanceConstantsT<S> k_;
   const ForceMeasurement* sensor_;
-  TaskReference ref_;
+  TaskReferenceT<S> ref_;
   std::uint64_t limited_cycles_ = 0;
   std::array<double, telemetry::kCount> tel_{};
 };
+
+extern template class TaskReferenceT<double>;
+extern template class TaskReferenceT<float>;
+extern template struct ImpedanceConstantsT<double>;
+extern template struct ImpedanceConstantsT<float>;
+extern template class ImpedanceEsControllerT<double>;
+extern template class ImpedanceEsControllerT<float>;
+extern template class TorqueImpedanceControllerT<double>;
+extern template class TorqueImpedanceControllerT<float>;
+
+using TaskReference = TaskReferenceT<double>;
+using ImpedanceEsController = ImpedanceEsControllerT<double>;
+using TorqueImpedanceController = TorqueImpedanceControllerT<double>;
 
 }  // namespace control::impedance
