@@ -643,20 +643,58 @@ TEST(SimCanBusTime, FullTransmitQueueRefusesAndCounts) {
   EXPECT_EQ(run_bus(*a, *b).size(), 5U);
 }
 
-TEST(SimCanBusTime, LeavingNodeDiscardsFramesThatHaveNotWonTheBus) {
+TEST(SimCanBusTime, LeavingNodesQueuedFramesStillGoOut) {
+  // What send() accepted goes on the bus even when its sender leaves before it has won the bus
+  // (a CAN controller transmits its buffers; SocketCAN sends what a closed socket queued): the
+  // leaving node counts as gone at once and receives nothing more, its slot is freed with its
+  // last frame.
   const std::string name = simtest::unique_name("leave");
-  auto a = open_bus(virtual_options(name, true));
-  auto b = open_bus(virtual_options(name, true));
+  SimCanBusOptions o = virtual_options(name, true);
+  o.max_nodes = 3;
+  o.receive_own = true;  // the leaving sender would get its own frames back if it still counted
+  auto a = open_bus(o);
+  auto b = open_bus(o);
   ASSERT_NE(a, nullptr);
   ASSERT_NE(b, nullptr);
   ASSERT_EQ(b->send(frame(0x100, 8)), CanStatus::kOk);
   ASSERT_EQ(b->send(frame(0x101, 8)), CanStatus::kOk);
-  ASSERT_TRUE(a->set_virtual_time_ns(1));  // 0x100 wins and is on the bus
+  ASSERT_TRUE(a->set_virtual_time_ns(1));  // 0x100 wins and is on the bus, 0x101 waits
   b.reset();
+  EXPECT_EQ(a->joined_nodes(), 1U);
+  // the draining slot is still taken: a third node gets the last free one, a fourth none
+  auto c = open_bus(o);
+  ASSERT_NE(c, nullptr);
+  std::string error;
+  EXPECT_EQ(SimCanBus::open(o, &error), nullptr);
+  EXPECT_NE(error.find("bus full"), std::string::npos) << error;
   const auto got = run_bus(*a, *a);
-  ASSERT_EQ(got.size(), 1U);
+  ASSERT_EQ(got.size(), 2U);
   EXPECT_EQ(got[0].id, 0x100U);
-  EXPECT_EQ(got[0].timestamp_ns, 135'000);
+  EXPECT_EQ(got[0].timestamp_ns, 135'000);  // sent at t = 0: 135 us each, back to back
+  EXPECT_EQ(got[1].id, 0x101U);
+  EXPECT_EQ(got[1].timestamp_ns, 270'000);
+  hal::CanFrame late;  // c joined after 0x100 had won the bus: it sees 0x101 only
+  ASSERT_EQ(c->receive(late, 0), CanStatus::kOk);
+  EXPECT_EQ(late.id, 0x101U);
+  EXPECT_EQ(c->receive(late, 0), CanStatus::kWouldBlock);
+  EXPECT_EQ(a->joined_nodes(), 2U);
+  // delivered: the slot is free again
+  auto d = open_bus(o);
+  EXPECT_NE(d, nullptr);
+  EXPECT_EQ(a->joined_nodes(), 3U);
+}
+
+TEST(SimCanBusTime, LastNodeLeavingRetiresTheBusWithItsQueuedFrames) {
+  const std::string name = simtest::unique_name("leave-last");
+  {
+    auto a = open_bus(virtual_options(name, true));
+    ASSERT_NE(a, nullptr);
+    ASSERT_EQ(a->send(frame(0x100, 8)), CanStatus::kOk);
+  }  // nobody left to hear it: the bus goes with it
+  auto b = open_bus(virtual_options(name, true));
+  ASSERT_NE(b, nullptr);
+  EXPECT_EQ(b->joined_nodes(), 1U);
+  EXPECT_EQ(b->next_delivery_ns(), INT64_MAX);
 }
 
 TEST(SimCanBusTime, ModelOnRealClockFramesArriveAfterTheirDuration) {

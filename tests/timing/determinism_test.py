@@ -10,10 +10,9 @@
            default CAN FD bus a cycle's traffic (395 us, 525 us with heartbeats) fits in the 1 ms
            period and in the plant's 0.8 ms command deadline, so the timing model must not change
            the results: plant.csv and firmware.csv (without compute_ns) are identical and so is
-           log_sha256_frames (the frames and their order; or all but the firmware's final NMT
-           stop, which the bus drops when the firmware leaves during its transmission, see
-           below); the bus log's time stamps differ by
-           design (frame durations at the bit rates), hence log_sha256 differs. On classical CAN
+           log_sha256_frames (the frames and their order, the firmware's final NMT stop
+           included: the bus sends what a node queued before it left); the bus log's time stamps
+           differ by design (frame durations at the bit rates), hence log_sha256 differs. On classical CAN
            (bus.fd=0) the traffic (875 us, 1005 us with heartbeats) does not fit in a period: there
            the timing model changes the frame sequence, and the check says so.
 
@@ -135,28 +134,21 @@ def case_timing():
         p_off = f.read().splitlines()
     with open(os.path.join(on_out, "plant.csv")) as f:
         p_on = f.read().splitlines()
-    check(p_on[:len(p_off)] == p_off,
-          "CAN FD: plant.csv (ground truth) identical with timing on and off over the firmware's "
-          "%d cycles" % (len(p_off) - 1))
+    check(p_on == p_off,
+          "CAN FD: plant.csv (ground truth) identical with timing on and off (%d rows, %d)" %
+          (len(p_off) - 1, len(p_on) - 1))
     f_off, f_on = frames(off_out), frames(on_out)
-    check(f_on[:len(f_off) - 1] == f_off[:-1],
-          "CAN FD: the same %d frames in the same order with timing on and off" % (len(f_off) - 1))
     check(digest(os.path.join(off_out, "bus.candump.log")) !=
           digest(os.path.join(on_out, "bus.candump.log")),
           "CAN FD: the bus logs differ (time stamps follow the frame durations)")
-    # With the timing model on, the firmware's last frame (the NMT stop after the drives are
-    # disabled) may still be in transmission on the virtual clock when the firmware exits; the
-    # user-space bus then drops it. The plant ends a lockstep run cleanly when the firmware leaves
-    # with its drives disabled, so the run is ok either way; the frames must then be the quiet
-    # run's, all of them or all but that last one.
+    # The firmware's last frame (the NMT stop after the drives are disabled) may still be queued
+    # or in transmission on the virtual clock when the firmware exits: the user-space bus sends it
+    # all the same (what send() accepted goes out), so the frames are exactly the quiet run's.
     check(on["status"] == "ok", "CAN FD, timing on: ok (status %s)" % on["status"])
-    if f_off[-1] in f_on[len(f_off) - 1:]:
-        check(off["log_sha256_frames"] == on["log_sha256_frames"],
-              "CAN FD: log_sha256_frames identical with timing on and off")
-    else:
-        check(f_on == f_off[:-1],
-              "CAN FD: with timing on exactly the quiet run's frames but its last (%s), lost when "
-              "the firmware left the bus during its transmission" % f_off[-1])
+    check(f_on == f_off, "CAN FD: the same %d frames in the same order with timing on and off, the "
+          "firmware's last one (%s) included" % (len(f_off), f_off[-1] if f_off else "none"))
+    check(off["log_sha256_frames"] == on["log_sha256_frames"],
+          "CAN FD: log_sha256_frames identical with timing on and off")
 
     # classical CAN: the traffic does not fit in the command deadline with timing on
     c_off_out = os.path.join(A.work, "classic-off")

@@ -28,7 +28,7 @@ namespace hal_linux {
 namespace {
 
 constexpr std::uint32_t kMagic = 0x4243434DU;  // "MCCB"
-constexpr std::uint32_t kLayoutVersion = 1;
+constexpr std::uint32_t kLayoutVersion = 2;
 constexpr std::int64_t kOpenWaitNs = 2'000'000'000;
 constexpr int kOpenAttempts = 64;
 constexpr std::int64_t kNoTime = INT64_MAX;
@@ -129,9 +129,12 @@ struct alignas(64) SimBusShared {
   pthread_mutex_t mutex;
   // Under the mutex:
   std::uint32_t retired = 0;      ///< unlinked (or about to be): openers must start over
-  std::uint64_t active_mask = 0;  ///< bit i: node slot i in use
-  std::uint64_t next_seq = 0;     ///< global frame sequence number
-  std::uint64_t next_order = 0;   ///< global send order of queued frames
+  std::uint64_t active_mask = 0;  ///< bit i: node slot i in use (joined or draining)
+  /// bit i: slot i's process has left but frames it queued still contend for the bus (their
+  /// sender receives nothing); the slot is freed when the last of them has won the bus
+  std::uint64_t draining_mask = 0;
+  std::uint64_t next_seq = 0;    ///< global frame sequence number
+  std::uint64_t next_order = 0;  ///< global send order of queued frames
   // Written under the mutex, read without it:
   std::atomic<std::uint32_t> pending_total{0};  ///< queued frames of all nodes (timing model)
   std::atomic<std::int64_t> bus_free_at{0};     ///< end of the last frame on the bus
@@ -142,6 +145,10 @@ namespace {
 
 // ------------------------------------------------------------------------------------------
 // Layout access
+
+/// Slots of the nodes that are joined (their process has not left): the receivers, the ones to
+/// wake, the ones that count as on the bus.
+std::uint64_t live_mask(const SimBusShared* s) { return s->active_mask & ~s->draining_mask; }
 
 std::size_t round_up(std::size_t v, std::size_t a) { return (v + a - 1U) / a * a; }
 
@@ -268,6 +275,10 @@ void repair_after_owner_death(SimBusShared* s) {
     for (const PendingFrame& p : n.pending) count += p.used != 0U ? 1U : 0U;
     n.pending_count = count;
     total += count;
+    if (count == 0U && (s->draining_mask & (std::uint64_t{1} << i)) != 0U) {
+      s->draining_mask &= ~(std::uint64_t{1} << i);
+      s->active_mask &= ~(std::uint64_t{1} << i);
+    }
   });
   s->pending_total.store(total, std::memory_order_relaxed);
 }
@@ -307,7 +318,7 @@ void commit_frame(SimBusShared* s, const hal::CanFrame& f, std::uint32_t sender,
                   std::int64_t delivery_ns, std::uint64_t* wake_mask) {
   const std::uint64_t seq = s->next_seq++;
   const std::uint64_t ring_mask = s->ring_slots - 1U;
-  for_each_node(s->active_mask, [&](std::uint32_t i) {
+  for_each_node(live_mask(s), [&](std::uint32_t i) {
     NodeEntry& n = node_at(s, i);
     if (i == sender && n.receive_own == 0U) return;
     if (!passes_filters(n, f)) {
@@ -389,11 +400,18 @@ bool decision_due(const SimBusShared* s, std::int64_t t0, std::int64_t now) {
   return s->virtual_time != 0U ? t0 < now : t0 <= now;
 }
 
-void remove_pending(SimBusShared* s, NodeEntry& n, std::uint32_t slot) {
+/// Remove a queued frame of node i; a draining node's slot is freed with its last frame.
+void remove_pending(SimBusShared* s, std::uint32_t i, std::uint32_t slot) {
+  NodeEntry& n = node_at(s, i);
   n.pending[slot].used = 0;
   --n.pending_count;
   s->pending_total.store(s->pending_total.load(std::memory_order_relaxed) - 1U,
                          std::memory_order_relaxed);
+  const std::uint64_t bit = std::uint64_t{1} << i;
+  if (n.pending_count == 0U && (s->draining_mask & bit) != 0U) {
+    s->draining_mask &= ~bit;
+    s->active_mask &= ~bit;
+  }
 }
 
 /// Decide every arbitration that is due at bus time `now`.
@@ -404,11 +422,10 @@ void arbitrate(SimBusShared* s, std::int64_t now, std::uint64_t* wake_mask) {
     if (!decision_due(s, t0, now)) break;
     const Candidate c = pick_winner(s, t0);
     if (!c.found) break;  // cannot happen: the earliest frame is queued at or before t0
-    NodeEntry& n = node_at(s, c.node);
-    const PendingFrame& p = n.pending[c.slot];
+    const PendingFrame& p = node_at(s, c.node).pending[c.slot];
     const std::int64_t done = t0 + p.duration_ns;
     commit_frame(s, p.frame, c.node, done, wake_mask);
-    remove_pending(s, n, c.slot);
+    remove_pending(s, c.node, c.slot);
     s->bus_free_at.store(done, std::memory_order_relaxed);
   }
 }
@@ -424,26 +441,32 @@ std::int64_t next_delivery_locked(SimBusShared* s, std::int64_t now) {
   return t0 + node_at(s, c.node).pending[c.slot].duration_ns;
 }
 
+/// Node i's process leaves (or has died). Frames it queued that have not won the bus yet stay
+/// queued and contend as before (the slot drains: its sender receives nothing more, counts as
+/// gone, and the slot is freed with its last frame), as a CAN controller transmits what was
+/// accepted for transmission and SocketCAN sends what a closed socket had queued.
 void leave_node(SimBusShared* s, std::uint32_t i) {
   NodeEntry& n = node_at(s, i);
-  for (std::uint32_t k = 0; k < kSimMaxTxQueue; ++k) {
-    if (n.pending[k].used != 0U) remove_pending(s, n, k);
-  }
-  n.pending_count = 0;
   n.active.store(0, std::memory_order_release);
   n.pid = 0;
-  s->active_mask &= ~(std::uint64_t{1} << i);
+  const std::uint64_t bit = std::uint64_t{1} << i;
+  if (n.pending_count > 0U) {
+    s->draining_mask |= bit;
+    return;
+  }
+  s->active_mask &= ~bit;
+  s->draining_mask &= ~bit;
 }
 
 /// Free the slots of nodes whose process is gone (frames due by now are delivered first).
 void reclaim_dead_nodes(SimBusShared* s, std::uint32_t self, std::uint64_t* wake_mask) {
   arbitrate(s, bus_now(s), wake_mask);
-  for_each_node(s->active_mask, [&](std::uint32_t i) {
+  for_each_node(live_mask(s), [&](std::uint32_t i) {
     if (i == self) return;
     const NodeEntry& n = node_at(s, i);
     if (!process_alive(n.pid, n.start_time)) leave_node(s, i);
   });
-  *wake_mask &= s->active_mask;
+  *wake_mask &= live_mask(s);
 }
 
 void register_node(SimBusShared* s, std::uint32_t i, const SimCanBusOptions& o, int pid,
@@ -715,7 +738,7 @@ std::unique_ptr<SimCanBus> SimCanBus::open(const SimCanBusOptions& options, std:
     }
     std::uint64_t wake = 0;
     reclaim_dead_nodes(s, kSimMaxNodes, &wake);
-    if (s->active_mask == 0U) {
+    if (live_mask(s) == 0U) {
       // Stale: every user died. Replace it by a fresh bus with our settings.
       s->retired = 1;
       shm_unlink(path.c_str());
@@ -759,7 +782,7 @@ void SimCanBus::release() {
       arbitrate(shm_, bus_now(shm_), &wake);
       leave_node(shm_, node_);
       reclaim_dead_nodes(shm_, kSimMaxNodes, &wake);
-      if (shm_->active_mask == 0U) {
+      if (live_mask(shm_) == 0U) {
         shm_->retired = 1;
         shm_unlink(shm_path_);
         wake = 0;
@@ -811,7 +834,7 @@ hal::CanStatus SimCanBus::send(const hal::CanFrame& frame) {
       arbitrate(shm_, now, &wake);
       // On the real clock, sleeping receivers must learn when the bus frees up next.
       if (shm_->virtual_time == 0U && shm_->pending_total.load(std::memory_order_relaxed) > 0U) {
-        wake = shm_->active_mask;
+        wake = live_mask(shm_);
       }
     }
   }
@@ -969,7 +992,7 @@ bool SimCanBus::set_virtual_time_ns(std::int64_t t_ns) {
   shm_->virtual_now.store(t_ns, std::memory_order_release);
   std::uint64_t wake = 0;
   arbitrate(shm_, t_ns, &wake);
-  wake = shm_->active_mask;  // frames may have become visible in any ring
+  wake = live_mask(shm_);  // frames may have become visible in any ring
   unlock_bus(shm_);
   wake_nodes(shm_, wake);
   return true;
@@ -989,7 +1012,7 @@ std::int64_t SimCanBus::next_delivery_ns() {
 
 std::size_t SimCanBus::joined_nodes() {
   if (shm_ == nullptr || !lock_bus(shm_)) return 0;
-  const auto n = static_cast<std::size_t>(std::popcount(shm_->active_mask));
+  const auto n = static_cast<std::size_t>(std::popcount(live_mask(shm_)));
   unlock_bus(shm_);
   return n;
 }

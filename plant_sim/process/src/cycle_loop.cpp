@@ -283,9 +283,10 @@ class Plant final : public Loop {
   bool all_stopped() const { return node_.stopped_axes() == axes_; }
 
   /// Lockstep on the user-space bus: fewer nodes than at NMT start (the firmware process left;
-  /// the bus logger or another node leaving counts too). A leaving node's frames that had not won
-  /// the bus are discarded, so an NMT stop sent just before leaving may never arrive: waiting
-  /// for it would only run into the wall-clock guard, watchdog_cycles times.
+  /// the bus logger or another node leaving counts too). What a leaving node had queued still
+  /// goes on the bus (wait_commands delivers it first), so its last NMT stop arrives; without
+  /// this end a firmware gone without one would only run into the wall-clock guard,
+  /// watchdog_cycles times.
   bool firmware_departed() {
     if (sim_ == nullptr || joined_at_start_ == 0) return false;
     // checked on the wall clock every few waits only (joined_nodes() takes the bus mutex)
@@ -403,10 +404,6 @@ class Plant final : public Loop {
         return w;
       }
       if (stop_.load()) return w;
-      if (cfg_.end_on_departure && firmware_departed()) {
-        w.departed = true;
-        return w;
-      }
       if (timing_virtual_) {
         const std::int64_t nd = sim_->next_delivery_ns();
         if (nd != kNoTime) {
@@ -417,6 +414,11 @@ class Plant final : public Loop {
           w.late = true;
           return w;
         }
+      }
+      // Only with nothing left to deliver: the frames a departed node queued still go out.
+      if (cfg_.end_on_departure && firmware_departed()) {
+        w.departed = true;
+        return w;
       }
       const std::int64_t wall = hal_linux::monotonic_ns();
       if (wall >= wall_end) {
@@ -506,8 +508,7 @@ class Plant final : public Loop {
           fault("the firmware left the bus (cycle %" PRIu64 ") with drives still enabled", k);
         } else {
           info("the firmware left the bus after cycle %" PRIu64
-               " with every drive disabled (frames it queued last did not win the bus before it "
-               "left, e.g. NMT stop): end of the run",
+               " with every drive disabled and not every node stopped by NMT: end of the run",
                k);
         }
         return;

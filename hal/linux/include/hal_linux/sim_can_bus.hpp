@@ -63,7 +63,10 @@
 //        clock only once time has moved past t0 (now > t0), so that every frame queued at the
 //        same virtual instant takes part in the arbitration - which makes lockstep runs
 //        deterministic, whatever the order in which the processes happened to call send().
-//   A node that leaves discards its frames that had not won the bus yet.
+//   A node that leaves still sends the frames it had queued: they contend as before, its slot
+//   drains (it counts as gone at once and receives nothing) and is freed with its last frame
+//   (as a CAN controller transmits what it accepted and SocketCAN what a closed socket queued);
+//   they are lost only with the bus, when no joined node remains.
 //
 // Clock source (options.virtual_time):
 //   REAL:    CLOCK_MONOTONIC.
@@ -195,8 +198,9 @@ class SimCanBus final : public hal::CanBus {
 
   /// This node's slot in the node table (0..max_nodes-1).
   [[nodiscard]] std::size_t node_index() const { return node_; }
-  /// Node slots in use, including slots of processes that died and were not reclaimed yet
-  /// (reclaiming happens when a node joins or leaves).
+  /// Joined nodes, including slots of processes that died and were not reclaimed yet
+  /// (reclaiming happens when a node joins or leaves); not the slots of nodes that have left and
+  /// whose queued frames are still waiting for the bus (those slots are taken until then).
   [[nodiscard]] std::size_t joined_nodes();
 
   /// For crash-recovery tests only: lock the bus mutex and return without unlocking it, so that

@@ -58,10 +58,9 @@
 //   - t_k - t_0 reached --duration + 2 s (virtual time in lockstep, wall time in real time):
 //     status ok;
 //   - lockstep on the user-space bus, with LoopConfig::end_on_departure: a node left the bus while
-//   the plant waits for commands
-//     (the firmware's process ended; a leaving node's frames that had not won the bus are
-//     discarded, so with the timing model its last NMT stop may never arrive): with every drive
-//     disabled the end of the run (status ok), with a drive still enabled a fault;
+//     the plant waits for commands and nothing it queued is left to deliver (the firmware's
+//     process ended without stopping every node by NMT): with every drive disabled the end of the
+//     run (status ok), with a drive still enabled a fault;
 //   - the robot ends it (Robot::ended(), e.g. the hexapod's stroke fault);
 //   - faults (status "fault: <reason>", exit status 1): no NMT start within plant.boot_guard_s;
 //     a drive watchdog fault (the run goes on until one of the ends above, the first reason is
