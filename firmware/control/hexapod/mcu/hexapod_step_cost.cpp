@@ -19,10 +19,12 @@
 // motion, the largest over the run). Within rounding of a switch of the law (a sign in A_f, the
 // boundary layer of (37)) the two types may branch differently: such cycles (those over the
 // smooth bound) must be at most 5 % of the run and within the switch's jump, max_j sum_k
-// |A_f(j,k)| (2 p_f_bar,k + 2 rho_k), plus the bound. The latency-compensated P-SM is counted
-// and its float difference printed, not checked (the bound above is derived without the
-// predictor). The float efforts must also differ from the double ones somewhere (the float path
-// computes in float). Exit status: the number of failed checks.
+// |A_f(j,k)| (2 p_f_bar,k + 2 rho_k), plus the bound. With the latency compensation (h = L T)
+// the predicted error e_p = e + h edot + ... and edot = (z - qdot_a,d) + L_D ehat make the
+// sensitivity of s1 - s2 to a measured length Lambda_1 + l_D + Lambda_1 h L_D (226.7 instead of
+// 222 1/s at L = 1); the in-flight commands' du enter as the law's own state (the allowance).
+// The float efforts must also differ from the double ones somewhere (the float path computes in
+// float). Exit status: the number of failed checks.
 #include <cmath>
 #include <cstdint>
 
@@ -195,7 +197,7 @@ struct Pair {
   hc::HexapodControllerT<float> f;
 };
 
-int compare_and_report(const char* name, Pair& p, bool checked) {
+int compare_and_report(const char* name, Pair& p) {
   g_pf_bar = p.nom.pf_bar;
   const double q_max = make_inputs(p.spec, p.nom);
   const hc::Law law = p.d.law();
@@ -207,14 +209,17 @@ int compare_and_report(const char* name, Pair& p, bool checked) {
   double f_ref = 0.0;
   for (int k = 0; k < kSteps; ++k)
     for (int j = 0; j < 6; ++j) f_ref = std::fmax(f_ref, std::fabs(g_f_d[k][j]));
-  const double stiff = law == hc::Law::kCfFf ? gains.kp + gains.kd_cf / kPeriodS
-                                             : std::fmax((1400.0 + 880.0 + 390.0), stiff_sm) *
-                                                   (gains.lambda1 + gains.l_d);
+  // (Lambda_1 + l_D) per metre of a measured length; with the latency compensation e_p = e + h
+  // edot and edot = dz + L_D ehat add Lambda_1 h L_D (h = L T, L_D = l_D + Lambda_2)
+  const double h = gains.latency_periods * kPeriodS;
+  const double per_m = gains.lambda1 + gains.l_d + gains.lambda1 * h * (gains.l_d + gains.lambda2);
+  const double stiff = law == hc::Law::kCfFf
+                           ? gains.kp + gains.kd_cf / kPeriodS
+                           : std::fmax((1400.0 + 880.0 + 390.0), stiff_sm) * per_m;
   const double bound = kAllowance * (stiff * kQMax + 10.0 * f_ref) * kU;
   FloatStats fs;
   const Cost cf = run(f, false, bound, &fs, nullptr);
-  const bool ok =
-      !checked || (q_max <= kQMax && fs.finite && fs.differs &&
+  const bool ok = (q_max <= kQMax && fs.finite && fs.differs &&
                    fs.switch_cycles <= kMaxSwitchCycles && fs.worst_switch_ratio <= 1.0);
   hal::LogLine<320> line;
   line.str("hexapod-step ")
@@ -238,7 +243,7 @@ int compare_and_report(const char* name, Pair& p, bool checked) {
       .str(" switch cycles, ")
       .fixed(fs.worst_switch_ratio, 3)
       .str(" of their jump bound: ")
-      .str(checked ? (ok ? "PASS" : "FAIL") : "not checked");
+      .str(ok ? "PASS" : "FAIL");
   line.emit(g_log, hal::LogLevel::kInfo);
   return ok ? 0 : 1;
 }
@@ -257,15 +262,15 @@ extern "C" int mcu_main() {
   int failures = 0;
   {
     static Pair p(hc::Law::kPSm, 0, hc::TaskKind::kCircle);
-    failures += compare_and_report("p-sm circle", p, true);
+    failures += compare_and_report("p-sm circle", p);
   }
   {
     static Pair p(hc::Law::kPSm, 1, hc::TaskKind::kCircle);
-    failures += compare_and_report("p-sm circle, latency compensated", p, false);
+    failures += compare_and_report("p-sm circle, latency compensated", p);
   }
   {
     static Pair p(hc::Law::kCfFf, 0, hc::TaskKind::kSquare);
-    failures += compare_and_report("cf-ff square", p, true);
+    failures += compare_and_report("cf-ff square", p);
   }
   hal::LogLine<64> line;
   line.str("hexapod-step: ").u64(static_cast<std::uint64_t>(failures)).str(" failures");
