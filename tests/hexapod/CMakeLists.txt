@@ -35,7 +35,7 @@ mc_add_gtest(NAME hexapod_closed_loop_test
 # Separate binary: it replaces the global allocation functions to count heap use.
 mc_add_gtest(NAME hexapod_alloc_test
   SOURCES alloc_test.cpp
-  LIBS fw_hexapod_control
+  LIBS fw_hexapod_control mc_test_alloc_hooks
   LABELS unit hexapod)
 
 # One 2 kHz P-SM step including the trajectory generation (Google Benchmark; figures only).

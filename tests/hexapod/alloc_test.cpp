@@ -1,83 +1,15 @@
-// The hexapod laws never touch the heap per cycle: this binary replaces the global allocation
-// functions (and, outside the sanitizer build, malloc/calloc/realloc) with counting versions and
-// runs 2,000 update() calls (1 s at 2 kHz) of each law (trajectory generation and the model
-// included) on a moving measurement.
+// The hexapod laws never touch the heap per cycle: this binary links the counting allocation
+// functions of tests/common (alloc_hooks.hpp: operator new and, outside the sanitizer build,
+// malloc/calloc/realloc) and runs 2,000 update() calls (1 s at 2 kHz) of each law (trajectory
+// generation and the model included) on a moving measurement.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
-#include <new>
 
+#include "alloc_hooks.hpp"
 #include "control/hexapod/hexapod_laws.hpp"
-
-namespace {
-
-std::atomic<std::uint64_t> g_allocations{0};
-std::atomic<bool> g_counting{false};
-
-void note() {
-  if (g_counting.load(std::memory_order_relaxed)) {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-  }
-}
-
-void* plain_new(std::size_t n) {
-  note();
-  void* p = std::malloc(n == 0 ? 1 : n);
-  if (p == nullptr) std::abort();
-  return p;
-}
-
-void* aligned_new(std::size_t n, std::align_val_t al) {
-  note();
-  const auto a = static_cast<std::size_t>(al);
-  void* p = std::aligned_alloc(a, ((n == 0 ? 1 : n) + a - 1) / a * a);
-  if (p == nullptr) std::abort();
-  return p;
-}
-
-}  // namespace
-
-void* operator new(std::size_t n) { return plain_new(n); }
-void* operator new[](std::size_t n) { return plain_new(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return plain_new(n); }
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return plain_new(n); }
-void* operator new(std::size_t n, std::align_val_t a) { return aligned_new(n, a); }
-void* operator new[](std::size_t n, std::align_val_t a) { return aligned_new(n, a); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-
-// AddressSanitizer provides malloc itself: the sanitizer build counts operator new only.
-#if !defined(__SANITIZE_ADDRESS__)
-extern "C" {
-void* __libc_malloc(std::size_t);               // NOLINT
-void* __libc_calloc(std::size_t, std::size_t);  // NOLINT
-void* __libc_realloc(void*, std::size_t);       // NOLINT
-void* malloc(std::size_t n) noexcept {
-  note();
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t n, std::size_t m) noexcept {
-  note();
-  return __libc_calloc(n, m);
-}
-void* realloc(void* p, std::size_t n) noexcept {
-  note();
-  return __libc_realloc(p, n);
-}
-}
-#define HEXAPOD_COUNTS_MALLOC 1
-#else
-#define HEXAPOD_COUNTS_MALLOC 0
-#endif
 
 namespace {
 
@@ -85,14 +17,7 @@ namespace hm = models::hexapod;
 using control::hexapod::HexapodController;
 using control::hexapod::Law;
 
-template <typename F>
-std::uint64_t allocations_in(F&& f) {
-  g_allocations = 0;
-  g_counting = true;
-  f();
-  g_counting = false;
-  return g_allocations.load();
-}
+using mc_test::allocations_in;
 
 TEST(HexapodNoAlloc, CounterSeesAnAllocation) {
   EXPECT_GE(allocations_in([] {
@@ -100,7 +25,7 @@ TEST(HexapodNoAlloc, CounterSeesAnAllocation) {
               delete p;
             }),
             1u);
-#if HEXAPOD_COUNTS_MALLOC
+#if MC_COUNTS_MALLOC
   EXPECT_EQ(allocations_in([] {
               void* volatile p = std::malloc(24);
               std::free(p);
