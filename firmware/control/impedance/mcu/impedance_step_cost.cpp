@@ -1,0 +1,197 @@
+// Bare-metal image: the cost of one 1 kHz update() of seed 002's impedance laws in double and in
+// float on the Cortex-M target (issue 8: the M4F's FPU is single precision, so its double laws
+// run in libgcc's software double). Counted with SysTick under qemu-system-arm `-icount shift=0`
+// (hal_mcu/instruction_counter.hpp: one instruction per virtual nanosecond, 40 per tick).
+//
+// Laws: impedance-es (observer (18)-(19), extremum seeking from 0.3 s, CPG (2)-(13) with 12
+// harmonics per joint, law (21)), the same law with l fixed (impedance-fixed), and the
+// torque-based baseline (torque-impedance), every parameter those of the golden cases
+// (mcu_golden/golden_cases_impedance.hpp: Case 1's circle at 100 N). Inputs, the same for both
+// scalar types: the committed golden vectors of the impedance tests' closed loop
+// (firmware/apps/mcu_golden/golden/impedance_es.inc, torque_impedance.inc: 1000 cycles, 1 s, of
+// the measured q, qd and, for the baseline, the sensor's tip force); the drives' reported effort
+// is not used: the observer's torque of the last period is the recorded run's previous command
+// (for both types, as in tests/scalar). The count is of step(), the law alone, as the golden
+// images count it (update() adds the boundary's conversions and the telemetry copy).
+//
+// Float against double on those inputs: within the bound tests/scalar/impedance_scalar_test.cpp
+// derives for 4 s of the same task on the same arm (2.16 N m for the impedance laws, 1.75 N m for
+// the baseline; its largest term, the CPG's, grows with the run's length, so 1 s is inside it).
+// The law is continuous there (boundary layer phi = 0.02, the effort limit not reached), so
+// every cycle is compared. The float efforts must also differ from the double ones by more than
+// one float ulp of the run's scale somewhere (the float path computes in float), and the double
+// law's efforts of impedance-es and torque-impedance must equal the recorded ones within the
+// golden cases' tolerance (the same law as the golden images). Exit status: the number of failed
+// checks.
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <type_traits>
+
+#include "control/impedance/impedance_laws.hpp"
+#include "golden/impedance_es.inc"
+#include "golden/torque_impedance.inc"
+#include "hal/log.hpp"
+#include "hal_mcu/entry.hpp"
+#include "hal_mcu/format.hpp"
+#include "hal_mcu/instruction_counter.hpp"
+#include "hal_mcu/semihosting.hpp"
+#include "mcu_golden/golden_cases_impedance.hpp"
+
+namespace {
+
+namespace ci = control::impedance;
+namespace es_vec = mcu_golden::vectors::impedance_es;
+namespace tb_vec = mcu_golden::vectors::torque_impedance;
+using hal_mcu::InstructionCounter;
+
+hal_mcu::SemihostingLogSink g_log;
+
+constexpr std::size_t kSteps = es_vec::kSteps;
+static_assert(tb_vec::kSteps == kSteps);
+constexpr double kPeriodS = mcu_golden::kImpedancePeriodS;
+constexpr double kU = 0x1p-24;
+constexpr double kBoundImpedance = 2.16;  // [N m], tests/scalar
+constexpr double kBoundTorque = 1.75;     // [N m], tests/scalar
+
+double g_tau_d[kSteps][2];
+double g_tau_f[kSteps][2];
+ci::ForceMeasurement g_sensor{};
+
+/// One set of recorded inputs: per step q1, q2, qd1, qd2 (and fx, fy), the recorded efforts.
+struct Vectors {
+  const double* in;
+  std::size_t inputs;
+  const double* out;
+};
+
+template <class S>
+ci::Vec2<S> vec(const double* v) {
+  return ci::Vec2<S>(static_cast<S>(v[0]), static_cast<S>(v[1]));
+}
+
+/// One law of scalar S over the inputs, the law alone (step(); update() adds the boundary's
+/// conversions and the telemetry copy): the efforts into tau, (mean, max) instructions.
+template <class Law>
+void run(Law& law, const Vectors& v, double (*tau)[2], std::uint64_t& mean, std::uint64_t& max) {
+  using S = typename Law::Scalar;
+  std::uint64_t total = 0;
+  max = 0;
+  for (std::size_t k = 0; k < kSteps; ++k) {
+    const double* in_k = v.in + k * v.inputs;
+    const ci::Vec2<S> q = vec<S>(in_k);
+    const ci::Vec2<S> qd = vec<S>(in_k + 2);
+    ci::Vec2<S> tau_k;
+    std::uint64_t n = 0;
+    if constexpr (std::is_same_v<Law, ci::TorqueImpedanceControllerT<S>>) {
+      g_sensor.fx = in_k[4];
+      g_sensor.fy = in_k[5];
+      if (k == 0) law.reset(q);
+      const std::uint32_t a = InstructionCounter::now();
+      tau_k = law.step(q, qd, kPeriodS);
+      n = InstructionCounter::instructions(a, InstructionCounter::now());
+    } else {
+      // the observer's torque of the last period: the recorded run's previous command
+      const ci::Vec2<S> applied =
+          k == 0 ? ci::Vec2<S>(ci::Vec2<S>::Zero()) : vec<S>(v.out + 2 * (k - 1));
+      if (k == 0) law.reset(q, qd);
+      const std::uint32_t a = InstructionCounter::now();
+      tau_k = law.step(q, qd, kPeriodS, k == 0 ? nullptr : &applied);
+      n = InstructionCounter::instructions(a, InstructionCounter::now());
+    }
+    total += n;
+    if (n > max) max = n;
+    tau[k][0] = static_cast<double>(tau_k[0]);
+    tau[k][1] = static_cast<double>(tau_k[1]);
+  }
+  mean = total / kSteps;
+}
+
+/// Counts both types, checks float against double (and double against the recording when
+/// `golden_tol` > 0); returns the number of failed checks.
+template <class LawD, class LawF>
+int compare_and_report(const char* name, LawD& law_d, LawF& law_f, const Vectors& v, double bound,
+                       double golden_abs, double golden_rel) {
+  std::uint64_t mean_d = 0;
+  std::uint64_t max_d = 0;
+  std::uint64_t mean_f = 0;
+  std::uint64_t max_f = 0;
+  run(law_d, v, g_tau_d, mean_d, max_d);
+  run(law_f, v, g_tau_f, mean_f, max_f);
+  double diff = 0.0;
+  double ref = 0.0;
+  double golden = 0.0;
+  bool finite = true;
+  bool golden_ok = true;
+  for (std::size_t k = 0; k < kSteps; ++k) {
+    for (int i = 0; i < 2; ++i) {
+      finite = finite && std::isfinite(g_tau_f[k][i]);
+      diff = std::fmax(diff, std::fabs(g_tau_f[k][i] - g_tau_d[k][i]));
+      ref = std::fmax(ref, std::fabs(g_tau_d[k][i]));
+      const double rec = v.out[2 * k + static_cast<std::size_t>(i)];
+      const double e = std::fabs(g_tau_d[k][i] - rec);
+      golden = std::fmax(golden, e);
+      if (golden_abs > 0.0 && e > golden_abs + golden_rel * std::fabs(rec)) golden_ok = false;
+    }
+  }
+  const bool ok = finite && diff <= bound && diff > kU * ref && golden_ok;
+  hal::LogLine<320> line;
+  line.str("impedance-step ")
+      .str(name)
+      .str(": double mean ")
+      .u64(mean_d)
+      .str(" max ")
+      .u64(max_d)
+      .str(" instructions; float mean ")
+      .u64(mean_f)
+      .str(" max ")
+      .u64(max_f)
+      .str("; float vs double max|dtau| ");
+  hal_mcu::sci(line, diff).str(" N m of bound ");
+  line.fixed(bound, 2).str(" (max|tau| ").fixed(ref, 1).str("); double vs recorded ");
+  hal_mcu::sci(line, golden).str(golden_abs > 0.0 ? "" : " (not checked)");
+  line.str(": ").str(ok ? "PASS" : "FAIL");
+  line.emit(g_log, ok ? hal::LogLevel::kInfo : hal::LogLevel::kError);
+  return ok ? 0 : 1;
+}
+
+}  // namespace
+
+extern "C" int mcu_main() {
+  InstructionCounter::start();
+  const std::uint64_t cal = InstructionCounter::calibrate();
+  {
+    hal::LogLine<96> line;
+    line.str("calibration: 40000-instruction loop = ").u64(cal).str(" counted instructions");
+    line.emit(g_log, hal::LogLevel::kInfo);
+  }
+  if (cal < 40000U || cal > 40200U) return 3;
+  const ci::ImpedanceParams p = mcu_golden::impedance_params();
+  const Vectors es_in{es_vec::kInput, es_vec::kInputs, es_vec::kOutput};
+  const Vectors tb_in{tb_vec::kInput, tb_vec::kInputs, tb_vec::kOutput};
+  const mcu_golden::Tolerance es_tol = mcu_golden::ImpedanceEsCase::kTolerance;
+  const mcu_golden::Tolerance tb_tol = mcu_golden::TorqueImpedanceCase::kTolerance;
+  int failures = 0;
+  {
+    static ci::ImpedanceEsControllerT<double> d(p, ci::ImpedanceEsControllerT<double>::Mode::kEs);
+    static ci::ImpedanceEsControllerT<float> f(p, ci::ImpedanceEsControllerT<float>::Mode::kEs);
+    failures +=
+        compare_and_report("impedance-es", d, f, es_in, kBoundImpedance, es_tol.abs, es_tol.rel);
+  }
+  {
+    static ci::ImpedanceEsControllerT<double> d(p,
+                                                ci::ImpedanceEsControllerT<double>::Mode::kFixed);
+    static ci::ImpedanceEsControllerT<float> f(p, ci::ImpedanceEsControllerT<float>::Mode::kFixed);
+    failures += compare_and_report("impedance-fixed", d, f, es_in, kBoundImpedance, 0.0, 0.0);
+  }
+  {
+    static ci::TorqueImpedanceControllerT<double> d(p, &g_sensor);
+    static ci::TorqueImpedanceControllerT<float> f(p, &g_sensor);
+    failures +=
+        compare_and_report("torque-impedance", d, f, tb_in, kBoundTorque, tb_tol.abs, tb_tol.rel);
+  }
+  hal::LogLine<64> line;
+  line.str("impedance-step: ").u64(static_cast<std::uint64_t>(failures)).str(" failures");
+  line.emit(g_log, hal::LogLevel::kInfo);
+  return failures;
+}
