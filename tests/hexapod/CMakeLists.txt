@@ -2,7 +2,7 @@
 # (firmware/control/hexapod), the image's parameter table (firmware/apps/hexapod).
 mc_add_gtest(NAME hexapod_model_test
   SOURCES model_test.cpp
-  LIBS fw_hexapod_model
+  LIBS fw_hexapod_control
   LABELS unit hexapod)
 
 mc_add_gtest(NAME hexapod_trajectory_test

@@ -10,6 +10,7 @@
 
 #include "alloc_hooks.hpp"
 #include "control/hexapod/hexapod_laws.hpp"
+#include "hex_fixtures.hpp"
 
 namespace {
 
@@ -36,9 +37,7 @@ TEST(HexapodNoAlloc, CounterSeesAnAllocation) {
 
 std::uint64_t allocations_over_updates(Law law, control::hexapod::TaskKind kind,
                                        int latency_periods = 0) {
-  control::hexapod::NominalModel nom;
-  nom.p_hat = hm::rigid_parameters(hm::MassModel{}, nom.kin);
-  nom.pf_bar = 0.5 * hm::friction_parameters(hm::FrictionModel{});
+  const control::hexapod::NominalModel nom = hexfix::test_nominal();
   control::hexapod::TaskSpec spec;
   spec.kind = kind;
   control::hexapod::LawGains gains;

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "control/hexapod/hexapod_laws.hpp"
+#include "hex_fixtures.hpp"
 
 namespace {
 
@@ -14,9 +15,7 @@ using control::hexapod::Law;
 
 void run_updates(benchmark::State& state, Law law, control::hexapod::TaskKind kind,
                  int latency_periods = 0) {
-  control::hexapod::NominalModel nom;
-  nom.p_hat = hm::rigid_parameters(hm::MassModel{}, nom.kin);
-  nom.pf_bar = 0.5 * hm::friction_parameters(hm::FrictionModel{});
+  const control::hexapod::NominalModel nom = hexfix::test_nominal();
   control::hexapod::TaskSpec spec;
   spec.kind = kind;
   control::hexapod::LawGains gains;

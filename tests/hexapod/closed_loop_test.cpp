@@ -13,6 +13,7 @@
 #include <cstdio>
 
 #include "control/hexapod/hexapod_laws.hpp"
+#include "hex_fixtures.hpp"
 #include "sim_hexapod.hpp"
 
 namespace {
@@ -43,9 +44,7 @@ Result run(Law law, TaskKind kind, double duration, double settle_s, double kis_
            control::hexapod::LatencyPrediction pred = control::hexapod::LatencyPrediction::kModel) {
   TaskSpec spec;
   spec.kind = kind;
-  NominalModel nom;
-  nom.p_hat = hm::rigid_parameters(hm::MassModel{}, nom.kin);
-  nom.pf_bar = 0.5 * hm::friction_parameters(hm::FrictionModel{});
+  const NominalModel nom = hexfix::test_nominal();
   LawGains gains;
   for (double& k : gains.ki_sm) k *= kis_scale;
   for (double& e : gains.eps) e *= eps_scale;

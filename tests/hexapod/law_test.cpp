@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "control/hexapod/hexapod_laws.hpp"
+#include "hex_fixtures.hpp"
 
 namespace {
 
@@ -24,12 +25,7 @@ using hm::Vec6;
 
 constexpr double kT = 5e-4;
 
-NominalModel nominal() {
-  NominalModel m;
-  m.p_hat = hm::rigid_parameters(hm::MassModel{}, m.kin);
-  m.pf_bar = 0.5 * hm::friction_parameters(hm::FrictionModel{});
-  return m;
-}
+NominalModel nominal() { return hexfix::test_nominal(); }
 
 /// Runs a law on prescribed measured lengths q(t) and returns what it commands.
 struct Driver {

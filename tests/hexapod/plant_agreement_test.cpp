@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "control/hexapod/hexapod_trajectory.hpp"
+#include "hex_fixtures.hpp"
 #include "hex_reference.hpp"
 #include "hexapod_plant/mechanics.hpp"
 #include "models/hexapod/hexapod_model.hpp"
@@ -17,16 +18,7 @@ namespace {
 
 namespace hm = models::hexapod;
 
-/// The mass model for which the firmware's simplification is exact: stator at the base joint,
-/// slider at the platform joint, no strut inertia (the lumped mass is then the slider's 0.8 kg).
-hm::MassModel exact_lumped() {
-  hm::MassModel m;
-  m.stator_com = 0.0;
-  m.stator_it = 0.0;
-  m.slider_com = 0.0;
-  m.slider_it = 0.0;
-  return m;
-}
+using hexfix::exact_lumped;
 using hexref::V6;
 
 hm::Motion motion_of(const hexref::Sample& s) {

@@ -52,6 +52,7 @@
 #include <cstdio>
 #include <type_traits>
 
+#include "../hexapod/hex_fixtures.hpp"
 #include "../hexapod/sim_hexapod.hpp"
 #include "alloc_hooks.hpp"
 #include "control/hexapod/hexapod_laws.hpp"
@@ -88,12 +89,7 @@ static_assert(
                    hm::Vec6T<float>>);
 static_assert(std::is_same_v<HexapodController, HexapodControllerT<double>>);
 
-NominalModel nominal() {
-  NominalModel nom;
-  nom.p_hat = hm::rigid_parameters(hm::MassModel{}, nom.kin);
-  nom.pf_bar = 0.5 * hm::friction_parameters(hm::FrictionModel{});
-  return nom;
-}
+NominalModel nominal() { return hexfix::test_nominal(); }
 
 struct Trace {
   // per cycle: efforts, the shadow law's efforts and the true error norm
