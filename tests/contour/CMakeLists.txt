@@ -20,14 +20,15 @@ mc_add_gtest(NAME contour_closed_loop_test
 # Separate binary: it replaces the global allocation functions to count heap use.
 mc_add_gtest(NAME contour_alloc_test
   SOURCES alloc_test.cpp
-  LIBS fw_contour_control
+  LIBS fw_contour_control mc_test_alloc_hooks mc_test_common
   LABELS unit control contour)
 
 
 # One update() of each law (Google Benchmark; figures only, never fails on a slow machine).
 find_package(benchmark REQUIRED)
 add_executable(bench_contour bench_contour.cpp)
-target_link_libraries(bench_contour PRIVATE fw_contour_control benchmark::benchmark mc_warnings)
+target_link_libraries(bench_contour PRIVATE fw_contour_control mc_test_common benchmark::benchmark
+                      mc_warnings)
 add_test(NAME bench.contour
   COMMAND bench_contour --benchmark_min_time=0.05 --benchmark_repetitions=5
           --benchmark_report_aggregates_only=true

@@ -7,33 +7,26 @@
 #include "control/contour/computed_torque_controller.hpp"
 #include "control/contour/contour_index_controller.hpp"
 #include "control/contour/vcs_error.hpp"
+#include "law_io.hpp"
 
 namespace {
 
 template <typename Law>
 void run_updates(benchmark::State& state, Law& law) {
-  double q[2] = {0.17, 1.57};
-  double qd[2] = {0.1, -0.2};
-  double fb[2] = {0.0, 0.0};
-  bool fresh[2] = {true, true};
-  double effort[2] = {0.0, 0.0};
-  double telemetry[runtime::kMaxTelemetry] = {};
-  runtime::ControlInput in;
-  in.q = q;
-  in.qd = qd;
-  in.effort = fb;
-  in.fresh = fresh;
-  in.period_s = 0.001;
-  runtime::ControlOutput out{effort, std::span<double>(telemetry, law.telemetry_names().size())};
-  law.start(in);
+  mc_test::LawIo<2> io(law, 0.001);
+  io.q[0] = 0.17;
+  io.q[1] = 1.57;
+  io.qd[0] = 0.1;
+  io.qd[1] = -0.2;
+  law.start(io.in);
   std::uint64_t k = 0;
   for (auto _ : state) {
-    in.run_cycle = k;
-    in.t_s = 0.001 * static_cast<double>(k % 1000);
-    q[0] = 0.17 + 1e-4 * static_cast<double>(k % 100);  // keep the inputs changing
-    law.update(in, out);
-    benchmark::DoNotOptimize(effort);
-    benchmark::DoNotOptimize(telemetry);
+    io.in.run_cycle = k;
+    io.in.t_s = 0.001 * static_cast<double>(k % 1000);
+    io.q[0] = 0.17 + 1e-4 * static_cast<double>(k % 100);  // keep the inputs changing
+    law.update(io.in, io.out);
+    benchmark::DoNotOptimize(io.effort);
+    benchmark::DoNotOptimize(io.telemetry);
     ++k;
   }
 }

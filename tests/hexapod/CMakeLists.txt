@@ -35,13 +35,14 @@ mc_add_gtest(NAME hexapod_closed_loop_test
 # Separate binary: it replaces the global allocation functions to count heap use.
 mc_add_gtest(NAME hexapod_alloc_test
   SOURCES alloc_test.cpp
-  LIBS fw_hexapod_control mc_test_alloc_hooks
+  LIBS fw_hexapod_control mc_test_alloc_hooks mc_test_common
   LABELS unit hexapod)
 
 # One 2 kHz P-SM step including the trajectory generation (Google Benchmark; figures only).
 find_package(benchmark REQUIRED)
 add_executable(bench_hexapod bench_hexapod.cpp)
-target_link_libraries(bench_hexapod PRIVATE fw_hexapod_control benchmark::benchmark mc_warnings)
+target_link_libraries(bench_hexapod PRIVATE fw_hexapod_control mc_test_common benchmark::benchmark
+                      mc_warnings)
 add_test(NAME bench.hexapod
   COMMAND bench_hexapod --benchmark_min_time=0.05 --benchmark_repetitions=5
           --benchmark_report_aggregates_only=true

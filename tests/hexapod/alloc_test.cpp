@@ -11,6 +11,7 @@
 #include "alloc_hooks.hpp"
 #include "control/hexapod/hexapod_laws.hpp"
 #include "hex_fixtures.hpp"
+#include "law_io.hpp"
 
 namespace {
 
@@ -37,34 +38,18 @@ TEST(HexapodNoAlloc, CounterSeesAnAllocation) {
 
 std::uint64_t allocations_over_updates(Law law, control::hexapod::TaskKind kind,
                                        int latency_periods = 0) {
-  const control::hexapod::NominalModel nom = hexfix::test_nominal();
-  control::hexapod::TaskSpec spec;
-  spec.kind = kind;
-  control::hexapod::LawGains gains;
-  gains.latency_periods = latency_periods;
-  HexapodController c(law, gains, nom, control::hexapod::HexapodTrajectory(spec));
-  double q[6], qd[6] = {}, fb[6] = {}, effort[6] = {};
-  bool fresh[6] = {true, true, true, true, true, true};
-  double telemetry[runtime::kMaxTelemetry] = {};
-  for (double& v : q) v = 0.4986;
-  runtime::ControlInput in;
-  in.q = q;
-  in.qd = qd;
-  in.effort = fb;
-  in.fresh = fresh;
-  in.period_s = 5e-4;
-  runtime::ControlOutput out{effort, std::span<double>(telemetry, c.telemetry_names().size())};
-  c.idle(in, out.telemetry);
-  c.start(in);
+  HexapodController c = hexfix::test_law(law, kind, latency_periods);
+  mc_test::LawIo<6> io(c, 5e-4);
+  for (double& v : io.q) v = 0.4986;
+  c.idle(io.in, io.out.telemetry);
+  c.start(io.in);
   double checksum = 0.0;
   const std::uint64_t n = allocations_in([&] {
     for (std::uint64_t k = 0; k < 2'000; ++k) {
-      in.cycle = k;
-      in.run_cycle = k;
-      in.t_s = 5e-4 * static_cast<double>(k);
-      for (int j = 0; j < 6; ++j) q[j] = 0.4986 + 0.004 * std::sin(20.0 * in.t_s + j);
-      c.update(in, out);
-      checksum += effort[0] + effort[5];
+      io.at(k);
+      for (int j = 0; j < 6; ++j) io.q[j] = 0.4986 + 0.004 * std::sin(20.0 * io.in.t_s + j);
+      c.update(io.in, io.out);
+      checksum += io.effort[0] + io.effort[5];
     }
   });
   EXPECT_TRUE(std::isfinite(checksum));

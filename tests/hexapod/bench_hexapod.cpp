@@ -7,6 +7,7 @@
 
 #include "control/hexapod/hexapod_laws.hpp"
 #include "hex_fixtures.hpp"
+#include "law_io.hpp"
 
 namespace {
 
@@ -15,32 +16,18 @@ using control::hexapod::Law;
 
 void run_updates(benchmark::State& state, Law law, control::hexapod::TaskKind kind,
                  int latency_periods = 0) {
-  const control::hexapod::NominalModel nom = hexfix::test_nominal();
-  control::hexapod::TaskSpec spec;
-  spec.kind = kind;
-  control::hexapod::LawGains gains;
-  gains.latency_periods = latency_periods;
-  control::hexapod::HexapodController c(law, gains, nom, control::hexapod::HexapodTrajectory(spec));
-  double q[6], qd[6] = {}, fb[6] = {}, effort[6] = {};
-  bool fresh[6] = {true, true, true, true, true, true};
-  double telemetry[runtime::kMaxTelemetry] = {};
-  for (double& v : q) v = 0.4986;
-  runtime::ControlInput in;
-  in.q = q;
-  in.qd = qd;
-  in.effort = fb;
-  in.fresh = fresh;
-  in.period_s = 5e-4;
-  runtime::ControlOutput out{effort, std::span<double>(telemetry, c.telemetry_names().size())};
-  c.start(in);
+  control::hexapod::HexapodController c = hexfix::test_law(law, kind, latency_periods);
+  mc_test::LawIo<6> io(c, 5e-4);
+  for (double& v : io.q) v = 0.4986;
+  c.start(io.in);
   std::uint64_t k = 0;
   for (auto _ : state) {
-    in.run_cycle = k;
-    in.t_s = 5e-4 * static_cast<double>(k % 4000);
-    q[0] = 0.4986 + 1e-6 * static_cast<double>(k % 100);  // keep the inputs changing
-    c.update(in, out);
-    benchmark::DoNotOptimize(effort);
-    benchmark::DoNotOptimize(telemetry);
+    io.in.run_cycle = k;
+    io.in.t_s = 5e-4 * static_cast<double>(k % 4000);
+    io.q[0] = 0.4986 + 1e-6 * static_cast<double>(k % 100);  // keep the inputs changing
+    c.update(io.in, io.out);
+    benchmark::DoNotOptimize(io.effort);
+    benchmark::DoNotOptimize(io.telemetry);
     ++k;
   }
 }

@@ -16,6 +16,19 @@ inline control::hexapod::NominalModel test_nominal() {
   return nom;
 }
 
+/// A law with Table 2's gains (LawGains' defaults) and the tests' nominal model on a motion, with
+/// latency_periods of command latency compensated.
+inline control::hexapod::HexapodController test_law(control::hexapod::Law law,
+                                                    control::hexapod::TaskKind kind,
+                                                    int latency_periods = 0) {
+  control::hexapod::TaskSpec spec;
+  spec.kind = kind;
+  control::hexapod::LawGains gains;
+  gains.latency_periods = latency_periods;
+  return control::hexapod::HexapodController(law, gains, test_nominal(),
+                                             control::hexapod::HexapodTrajectory(spec));
+}
+
 /// The mass model for which the firmware's simplification is exact: stator at the base joint,
 /// slider at the platform joint, no strut inertia (the lumped mass is then the slider's 0.8 kg).
 inline models::hexapod::MassModel exact_lumped() {

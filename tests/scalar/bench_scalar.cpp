@@ -8,6 +8,7 @@
 #include "control/contour/computed_torque_controller.hpp"
 #include "control/contour/contour_index_controller.hpp"
 #include "control/joint_pd_gravity_controller.hpp"
+#include "law_io.hpp"
 #include "models/arm2_model.hpp"
 #include "trajectory/blended_sinusoid.hpp"
 
@@ -28,29 +29,17 @@ trajectory::BlendedSinusoid track_reference() {
 }
 
 void run_updates(benchmark::State& state, runtime::ControlLaw& law) {
-  double q[2] = {0.17, 1.57};
-  double qd[2] = {0.0, 0.0};
-  double fb[2] = {0.0, 0.0};
-  bool fresh[2] = {true, true};
-  double effort[2] = {0.0, 0.0};
-  double telemetry[runtime::kMaxTelemetry] = {};
-  runtime::ControlInput in;
-  in.q = q;
-  in.qd = qd;
-  in.effort = fb;
-  in.fresh = fresh;
-  in.period_s = 0.001;
-  runtime::ControlOutput out{effort, std::span<double>(telemetry, law.telemetry_names().size())};
-  law.start(in);
+  mc_test::LawIo<2> io(law, 0.001);
+  io.q[0] = 0.17;
+  io.q[1] = 1.57;
+  law.start(io.in);
   std::uint64_t k = 0;
   for (auto _ : state) {
-    in.cycle = k;
-    in.run_cycle = k;
-    in.t_s = static_cast<double>(k % 10'000) * 0.001;
-    q[0] = 0.17 + 0.05 * std::sin(in.t_s);
-    q[1] = 1.57 + 0.05 * std::cos(in.t_s);
-    law.update(in, out);
-    benchmark::DoNotOptimize(effort[0]);
+    io.at(k % 10'000);
+    io.q[0] = 0.17 + 0.05 * std::sin(io.in.t_s);
+    io.q[1] = 1.57 + 0.05 * std::cos(io.in.t_s);
+    law.update(io.in, io.out);
+    benchmark::DoNotOptimize(io.effort[0]);
     ++k;
   }
 }

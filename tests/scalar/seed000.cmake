@@ -2,13 +2,13 @@
 # contours' true arm, the float and double step on the host (bench) and on the Cortex-M targets.
 mc_add_gtest(NAME scalar_side_by_side_test
   SOURCES side_by_side_test.cpp
-  LIBS fw_contour_control fw_control mc_test_alloc_hooks
+  LIBS fw_contour_control fw_control mc_test_alloc_hooks mc_test_common
   LABELS unit control)
 
 find_package(benchmark REQUIRED)
 add_executable(bench_scalar bench_scalar.cpp)
-target_link_libraries(bench_scalar PRIVATE fw_contour_control fw_control benchmark::benchmark
-                      mc_warnings)
+target_link_libraries(bench_scalar PRIVATE fw_contour_control fw_control mc_test_common
+                      benchmark::benchmark mc_warnings)
 add_test(NAME bench.scalar
   COMMAND bench_scalar --benchmark_min_time=0.05 --benchmark_repetitions=5
           --benchmark_report_aggregates_only=true

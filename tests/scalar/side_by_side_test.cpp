@@ -67,6 +67,7 @@
 #include "control/contour/computed_torque_controller.hpp"
 #include "control/contour/contour_index_controller.hpp"
 #include "control/joint_pd_gravity_controller.hpp"
+#include "law_io.hpp"
 #include "models/arm2_model.hpp"
 #include "trajectory/blended_sinusoid.hpp"
 
@@ -329,33 +330,22 @@ TEST(ScalarSideBySide, DoubleInstantiationIsTheExistingLaw) {
 
 /// update() of a law 10,000 times on a moving state with the allocation counters on.
 std::uint64_t allocations_over_updates(runtime::ControlLaw& law) {
-  double q[2] = {0.17, 1.57};
-  double qd[2] = {0.0, 0.0};
-  double fb[2] = {0.0, 0.0};
-  bool fresh[2] = {true, true};
-  double effort[2] = {0.0, 0.0};
-  double telemetry[runtime::kMaxTelemetry] = {};
-  runtime::ControlInput in;
-  in.q = q;
-  in.qd = qd;
-  in.effort = fb;
-  in.fresh = fresh;
-  in.period_s = 0.001;
-  runtime::ControlOutput out{effort, std::span<double>(telemetry, law.telemetry_names().size())};
-  law.idle(in, out.telemetry);
-  law.start(in);
+  mc_test::LawIo<2> io(law, 0.001);
+  io.q[0] = 0.17;
+  io.q[1] = 1.57;
+  law.idle(io.in, io.out.telemetry);
+  law.start(io.in);
   double checksum = 0.0;
   const std::uint64_t n = mc_test::allocations_in([&] {
     for (std::uint64_t k = 0; k < 10'000; ++k) {
-      in.cycle = k;
-      in.run_cycle = k;
-      in.t_s = static_cast<double>(k) * 0.001;
-      q[0] = 0.17 + 0.05 * std::sin(in.t_s);
-      q[1] = 1.57 + 0.05 * std::cos(in.t_s);
-      qd[0] = 0.05 * std::cos(in.t_s);
-      qd[1] = -0.05 * std::sin(in.t_s);
-      law.update(in, out);
-      checksum += effort[0] + effort[1];
+      io.at(k);
+      const double t = io.in.t_s;
+      io.q[0] = 0.17 + 0.05 * std::sin(t);
+      io.q[1] = 1.57 + 0.05 * std::cos(t);
+      io.qd[0] = 0.05 * std::cos(t);
+      io.qd[1] = -0.05 * std::sin(t);
+      law.update(io.in, io.out);
+      checksum += io.effort[0] + io.effort[1];
     }
   });
   EXPECT_TRUE(std::isfinite(checksum));
