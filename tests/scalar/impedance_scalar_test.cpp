@@ -32,9 +32,14 @@
 //   max_k |tau_f - tau_d| <= the effort bound (measured impedance-es 0.158 N m of 2.16 N m,
 //     impedance-fixed 0.158 of 2.16, torque-impedance 0.137 of 1.75, over tau_ref 131 .. 138 N m;
 //     the CPG's term is 0.87 .. 1.0 N m of the sums, the inputs' 3.5e-3, the observer's 0.08).
-// Switching points: none. The law is continuous in its inputs here (sat(z / phi) with phi = 0.02
-// rad/s instead of the printed sgn, the tanh of (15), the effort limit never reached and
-// |det J| far above the J^-T guard: asserted), so every cycle is compared; 0 cycles excluded.
+// Switching points: none in this configuration. The law is continuous in its inputs (sat(z / phi)
+// with phi = 0.02 rad/s instead of the printed sgn, the tanh of (15), the effort limit never
+// reached and |det J| far above the J^-T guard: asserted), so every cycle is compared; 0 cycles
+// excluded. With the printed sgn(z) (phi = 0, impedance-fixed; K = K_z in the bound, no layer
+// slope) the two types may take different signs where z is within rounding of 0, and the effort
+// jumps by 2 k_g on that joint there: such cycles (the signs of z compared, counted) must be under
+// 5% of the run and within the bound plus 2 k_g, every other cycle within the bound (measured:
+// 121 switch cycles of 4000, at most 2.33 N m of 4.11 N m there, 0.135 N m of 1.91 N m elsewhere).
 // In closed loop (each law against its own arm) the efforts' difference moves the arm by about
 // dtau / (K Lambda) quasi-statically, times kLoopAllowance = 4 for the loop's sensitivity peak
 // (and the friction's velocity reversals); the tracking error is taken against each run's own
@@ -81,6 +86,7 @@ constexpr double kLoopAllowance = 4.0;  // the loop's sensitivity peak (see the 
 constexpr double kTrackRmsTolerance = 0.02;
 constexpr double kForceRmsTolerance = 0.03;
 constexpr double kRadToDeg = 57.29577951308232;
+constexpr int kMaxSwitchFraction = 20;  // switch cycles under 5% of the run (sgn variant)
 
 enum class Law { kEs, kFixed, kTorque };
 const char* name(Law l) {
@@ -103,6 +109,7 @@ struct Cycle {
   Eigen::Vector2d tau = Eigen::Vector2d::Zero();  ///< the law's effort [N m]
   Eigen::Vector2d w = Eigen::Vector2d::Zero();    ///< w_hat (impedance laws) [N m]
   double ell = 0.0;                               ///< l of the observer (impedance laws)
+  Eigen::Vector2d z = Eigen::Vector2d::Zero();    ///< z of (17) (impedance laws) [rad/s]
   Eigen::Vector2d ref = Eigen::Vector2d::Zero();  ///< the law's q_d of this cycle [rad]
   double track_deg = 0.0;                         ///< |q_true - q_d| [deg]
   double force_err = 0.0;                         ///< | |F_true| - F_d | [N]
@@ -155,6 +162,13 @@ struct LawUnderTest {
     const ci::Vec2<S> a = applied != nullptr ? to_s<S>(*applied) : ci::Vec2<S>::Zero();
     return to_d<S>(es.step(to_s<S>(q), to_s<S>(qd), kT, applied != nullptr ? &a : nullptr));
   }
+  /// z of (17) in the last step (the telemetry idle() copies out once the law has stepped).
+  [[nodiscard]] Eigen::Vector2d z() {
+    if (which == Law::kTorque) return Eigen::Vector2d::Zero();
+    double tel[ci::telemetry::kCount] = {};
+    es.idle(runtime::ControlInput{}, tel);
+    return Eigen::Vector2d(tel[ci::telemetry::kZ1], tel[ci::telemetry::kZ2]);
+  }
   [[nodiscard]] Eigen::Vector2d ref() const {
     return which == Law::kTorque ? to_d<S>(tb.reference().sample().q)
                                  : to_d<S>(es.reference().sample().q);
@@ -187,6 +201,7 @@ std::vector<Cycle> closed_loop(const ci::ImpedanceParams& p, Law which) {
     c.tau = law.step(c.q, c.qd, c.f, nullptr);
     c.w = to_d<S>(law.es.w_hat());
     c.ell = static_cast<double>(law.es.ell());
+    c.z = law.z();
     f_meas = f_now;
     c.track_deg = 57.29577951308232 * (s.q - c.ref).norm();
     c.force_err = std::fabs(f_now.norm() - kForce);
@@ -208,6 +223,8 @@ struct Replay {
   double max_dell = 0.0;      ///< max_k |l_f - l_d| (impedance laws)
   double min_det = 1e9;       ///< min_k |det J(q)| [m^2]
   std::uint64_t limited = 0;  ///< the law's effort-limited cycles
+  int switch_cycles = 0;      ///< cycles where sgn(z) of (21) differs between the types (phi = 0)
+  double max_dtau_switch = 0.0;  ///< max |tau_f - tau_d| over those cycles [N m]
 };
 
 /// The law in S fed the recorded run's inputs (and, for the observer, the recorded run's
@@ -227,6 +244,14 @@ Replay replay(const ci::ImpedanceParams& p, Law which, const std::vector<Cycle>&
     // |det J| = l1 l2 |sin q2|
     r.min_det = std::min(r.min_det, 0.52 * 0.52 * std::fabs(std::sin(c.q[1])));
     const double d = (tau - c.tau).cwiseAbs().maxCoeff();
+    const Eigen::Vector2d z = law.z();
+    const bool switched = which != Law::kTorque && !(p.boundary_layer > 0.0) &&
+                          ((z[0] > 0.0) != (c.z[0] > 0.0) || (z[1] > 0.0) != (c.z[1] > 0.0));
+    if (switched) {
+      ++r.switch_cycles;
+      r.max_dtau_switch = std::max(r.max_dtau_switch, d);
+      continue;
+    }
     r.max_dtau = std::max(r.max_dtau, d);
     if (d > kU * r.tau_ref) ++r.above_ulp;
   }
@@ -251,7 +276,10 @@ struct Bound {
 Bound effort_bound(const ci::ImpedanceParams& p, Law which, const std::vector<Cycle>& run) {
   const ci::ImpedanceEsController law(p, ci::ImpedanceEsController::Mode::kFixed);
   const double lam = p.pd[0] / p.dd[0];  // D_d^-1 P_d [1/s]
-  const double k_eff = which == Law::kTorque ? p.kz[0] : p.kz[0] + p.kg / p.boundary_layer;
+  // the boundary layer's slope k_g / phi (none for the printed sgn, phi = 0)
+  const double k_eff = which == Law::kTorque || !(p.boundary_layer > 0.0)
+                           ? p.kz[0]
+                           : p.kz[0] + p.kg / p.boundary_layer;
   // |M| (row sum at cos q2 = 1), by hand from seed 002's parameters
   const double m11 =
       3.5 * 0.25 * 0.25 + 1.3 + 1.9 + 3.5 * (0.52 * 0.52 + 0.25 * 0.25 + 2 * 0.52 * 0.25);
@@ -407,6 +435,23 @@ TEST_P(ImpedanceScalarLaw, ClosedLoopTrackingAndForceAgree) {
   EXPECT_LE(max_dtrack, track_bound);
   EXPECT_NEAR(rf.track_deg, rd.track_deg, kTrackRmsTolerance * rd.track_deg);
   EXPECT_NEAR(rf.force_n, rd.force_n, kForceRmsTolerance * rd.force_n);
+}
+
+TEST(ImpedanceScalar, PrintedSignFunctionSwitchCyclesCounted) {
+  // The printed sgn(z) of (21) (phi = 0) on impedance-fixed: where z is within rounding of 0 the
+  // two types may take different signs and the effort jumps by 2 k_g on that joint.
+  const ci::ImpedanceParams p = params(0.0);
+  const std::vector<Cycle> d = closed_loop<double>(p, Law::kFixed);
+  const Replay rf = replay<float>(p, Law::kFixed, d);
+  const Bound b = effort_bound(p, Law::kFixed, d);
+  std::printf(
+      "impedance-fixed with sgn(z), same inputs: max |tau_f - tau_d| %.4g N m of bound %.4g away "
+      "from the %d switch cycles of %zu; at them %.4g N m of %.4g (the bound plus 2 k_g)\n",
+      rf.max_dtau, b.effort, rf.switch_cycles, d.size(), rf.max_dtau_switch, b.effort + 2.0 * p.kg);
+  EXPECT_LE(rf.max_dtau, b.effort);
+  EXPECT_LE(rf.max_dtau_switch, b.effort + 2.0 * p.kg);
+  EXPECT_GT(rf.switch_cycles, 0);  // the sign function does switch differently somewhere
+  EXPECT_LT(rf.switch_cycles, static_cast<int>(d.size()) / kMaxSwitchFraction);
 }
 
 INSTANTIATE_TEST_SUITE_P(Laws, ImpedanceScalarLaw,
