@@ -19,8 +19,9 @@
 // can stall at |X - x| <= 2 ulp(x) / (g dt) <= 4 u |X| / (g dt) = 200 u |X| (at g = 20 1/s and
 // 1 ms; the transient's accumulated rounding, contracted with the same time constant 2 / g, is of
 // the same order): q_d off by that, qd_d by g/4 of it, qdd_d by up to g^2/2 of it (and the
-// harmonics' factors Omega_j, Omega_j^2); the phase psi_j = w_j t + s_j, t rounded to float (the
-// clock itself is double), off by 4 u (Omega_j t + |S_j| + 1). The inputs' rounding u |q|, u |qd|;
+// harmonics' factors Omega_j, Omega_j^2); the phase, formed in float as psi_j = j theta + s_j with
+// theta = w1 t mod 2 pi kept in double (cpg.hpp; so it does not grow with t), off by
+// 4 u (2 pi j + |S_j| + 1). The inputs' rounding u |q|, u |qd|;
 // the observer's y = w_hat - qd / l, of size |w| + |qd| / l, rounds by u of that each step and
 // the Euler recursion's contraction (1 - dt / (l lambda(M)) per step) amplifies by at most
 // l_max |M| / dt; the model terms (M, C, G, J in float) 10 u tau_ref. All evaluated from the double
@@ -28,10 +29,12 @@
 // terms and the extremum-seeking loop (l apart by 2.5e-8 of 1.5e-3 at most, measured).
 // Asserted, the float law fed the double run's inputs (its measurements, the sensor's force and,
 // for the observer, the double law's previous effort as the torque of the last period):
-//   max_k |q_d,f - q_d,d| <= the reference's bound (measured 6.6e-6 rad of 3.1e-5 rad),
-//   max_k |tau_f - tau_d| <= the effort bound (measured impedance-es 0.158 N m of 2.16 N m,
-//     impedance-fixed 0.158 of 2.16, torque-impedance 0.137 of 1.75, over tau_ref 131 .. 138 N m;
-//     the CPG's term is 0.87 .. 1.0 N m of the sums, the inputs' 3.5e-3, the observer's 0.08).
+//   max_k |q_d,f - q_d,d| <= the reference's bound (measured 6.6e-6 rad of 3.0e-5 rad),
+//   max_k |tau_f - tau_d| <= the effort bound (measured impedance-es 0.156 N m of 2.14 N m,
+//     impedance-fixed 0.157 of 2.14, torque-impedance 0.136 of 1.73, over tau_ref 131 .. 138 N m;
+//     the CPG's term is 0.86 .. 0.99 N m of the sums, the inputs' 3.5e-3, the observer's 0.08).
+// The reference's bound does not grow with the run's length (the phase is reduced): the float
+// and double TaskReference over 60 s stay within it (LongRunReference, measured 6.6e-6 rad).
 // Switching points: none in this configuration. The law is continuous in its inputs (sat(z / phi)
 // with phi = 0.02 rad/s instead of the printed sgn, the tanh of (15), the effort limit never
 // reached and |det J| far above the J^-T guard: asserted), so every cycle is compared; 0 cycles
@@ -39,16 +42,16 @@
 // slope) the two types may take different signs where z is within rounding of 0, and the effort
 // jumps by 2 k_g on that joint there: such cycles (the signs of z compared, counted) must be under
 // 5% of the run and within the bound plus 2 k_g, every other cycle within the bound (measured:
-// 121 switch cycles of 4000, at most 2.33 N m of 4.11 N m there, 0.135 N m of 1.91 N m elsewhere).
+// 119 switch cycles of 4000, at most 2.33 N m of 4.09 N m there, 0.134 N m of 1.89 N m elsewhere).
 // In closed loop (each law against its own arm) the efforts' difference moves the arm by about
 // dtau / (K Lambda) quasi-statically, times kLoopAllowance = 4 for the loop's sensitivity peak
 // (and the friction's velocity reversals); the tracking error is taken against each run's own
 // q_d, so its difference per cycle is within that plus the reference's bound (asserted; measured
-// 6e-4 deg of 0.021 deg). By the triangle inequality the RMS errors differ by no more than that;
+// 4.8e-4 deg of 0.021 deg). By the triangle inequality the RMS errors differ by no more than that;
 // the stated tolerance, asserted, is the tighter claim that float leaves the loop's performance
 // unchanged: RMS tracking error within 2%, RMS force error within 3% (measured: impedance-es
-// 0.003290 / 0.003287 deg and 0.2226 / 0.2208 N, impedance-fixed 0.003294 / 0.003293 deg and
-// 0.2236 / 0.2221 N, torque-impedance 0.006299 / 0.006302 deg and 0.4609 / 0.4618 N, double /
+// 0.003290 / 0.003291 deg and 0.2226 / 0.2211 N, impedance-fixed 0.003294 / 0.003292 deg and
+// 0.2236 / 0.2218 N, torque-impedance 0.006299 / 0.006301 deg and 0.4609 / 0.4618 N, double /
 // float; at most 0.8%).
 //
 // Float really computes in float: the float instantiation's step results and states are float
@@ -86,6 +89,7 @@ constexpr double kLoopAllowance = 4.0;  // the loop's sensitivity peak (see the 
 constexpr double kTrackRmsTolerance = 0.02;
 constexpr double kForceRmsTolerance = 0.03;
 constexpr double kRadToDeg = 57.29577951308232;
+constexpr double kTwoPi = 6.283185307179586;
 constexpr int kMaxSwitchFraction = 20;  // switch cycles under 5% of the run (sgn variant)
 
 enum class Law { kEs, kFixed, kTorque };
@@ -296,7 +300,7 @@ Bound effort_bound(const ci::ImpedanceParams& p, Law which, const std::vector<Cy
     tau_ref = std::max(tau_ref, c.tau.cwiseAbs().maxCoeff());
     w_max = std::max(w_max, c.w.cwiseAbs().maxCoeff());
   }
-  const double g = p.cpg_g, g0 = p.cpg_g0, t_max = kSeconds;
+  const double g = p.cpg_g, g0 = p.cpg_g0;
   double dq = 0.0, dqd = 0.0, dqdd = 0.0;
   for (int i = 0; i < 2; ++i) {
     const auto& cpg = law.reference().cpg(i);
@@ -306,7 +310,9 @@ Bound effort_bound(const ci::ImpedanceParams& p, Law which, const std::vector<Cy
       const double r = std::fabs(cpg.amplitude_target(j));
       const double om = cpg.frequency_target(j);
       const double ej = 4.0 * kU * r / (g * kT);
-      const double dpsi = 4.0 * kU * (om * t_max + std::fabs(cpg.phase_target(j)) + 1.0);
+      // psi_j = j theta + s_j in float, theta = w1 t mod 2 pi (cpg.hpp)
+      const double dpsi =
+          4.0 * kU * (kTwoPi * static_cast<double>(j) + std::fabs(cpg.phase_target(j)) + 1.0);
       a += ej + r * dpsi;
       v += (g / 4.0 + om) * ej + r * om * dpsi;
       c += (g * g / 2.0 + g * om / 2.0 + om * om) * ej + r * om * om * dpsi;
@@ -452,6 +458,34 @@ TEST(ImpedanceScalar, PrintedSignFunctionSwitchCyclesCounted) {
   EXPECT_LE(rf.max_dtau_switch, b.effort + 2.0 * p.kg);
   EXPECT_GT(rf.switch_cycles, 0);  // the sign function does switch differently somewhere
   EXPECT_LT(rf.switch_cycles, static_cast<int>(d.size()) / kMaxSwitchFraction);
+}
+
+TEST(ImpedanceScalar, LongRunReference) {
+  // The CPG reference alone over 60 s in float and double: the float phase is reduced (cpg.hpp),
+  // so the difference stays within the run-length-free bound of the top of the file.
+  const ci::ImpedanceParams p = params();
+  ci::TaskReferenceT<double> rd(p);
+  ci::TaskReferenceT<float> rf(p);
+  const Eigen::Vector2d q0 = start_pose(p);
+  rd.reset(q0);
+  rf.reset(to_s<float>(q0));
+  const std::vector<Cycle> run = closed_loop<double>(p, Law::kFixed);  // the bound's scales
+  const Bound b = effort_bound(p, Law::kFixed, run);
+  double worst_first = 0.0, worst_last = 0.0;
+  const int steps = 60000;
+  for (int k = 0; k < steps; ++k) {
+    const double d = (to_d<float>(rf.sample().q) - rd.sample().q).cwiseAbs().maxCoeff();
+    if (k < 10000) worst_first = std::max(worst_first, d);
+    if (k >= steps - 10000) worst_last = std::max(worst_last, d);
+    rd.step(kT);
+    rf.step(kT);
+  }
+  std::printf(
+      "TaskReference float against double: max |q_d,f - q_d,d| %.3g rad in 0-10 s, %.3g "
+      "rad in 50-60 s (bound %.3g)\n",
+      worst_first, worst_last, b.ref);
+  EXPECT_LE(worst_first, b.ref);
+  EXPECT_LE(worst_last, b.ref);
 }
 
 INSTANTIATE_TEST_SUITE_P(Laws, ImpedanceScalarLaw,

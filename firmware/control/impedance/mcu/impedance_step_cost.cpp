@@ -15,8 +15,8 @@
 // images count it (update() adds the boundary's conversions and the telemetry copy).
 //
 // Float against double on those inputs: within the bound tests/scalar/impedance_scalar_test.cpp
-// derives for 4 s of the same task on the same arm (2.16 N m for the impedance laws, 1.75 N m for
-// the baseline; its largest term, the CPG's, grows with the run's length, so 1 s is inside it).
+// derives for 4 s of the same task on the same arm (2.14 N m for the impedance laws, 1.73 N m for
+// the baseline, evaluated on that run's scales, which this 1 s of the same loop does not exceed).
 // The law is continuous there (boundary layer phi = 0.02, the effort limit not reached), so
 // every cycle is compared. The float efforts must also differ from the double ones by more than
 // one float ulp of the run's scale somewhere (the float path computes in float), and the double
@@ -51,8 +51,8 @@ constexpr std::size_t kSteps = es_vec::kSteps;
 static_assert(tb_vec::kSteps == kSteps);
 constexpr double kPeriodS = mcu_golden::kImpedancePeriodS;
 constexpr double kU = 0x1p-24;
-constexpr double kBoundImpedance = 2.16;  // [N m], tests/scalar
-constexpr double kBoundTorque = 1.75;     // [N m], tests/scalar
+constexpr double kBoundImpedance = 2.14;  // [N m], tests/scalar
+constexpr double kBoundTorque = 1.73;     // [N m], tests/scalar
 
 double g_tau_d[kSteps][2];
 double g_tau_f[kSteps][2];
@@ -189,6 +189,36 @@ extern "C" int mcu_main() {
     static ci::TorqueImpedanceControllerT<float> f(p, &g_sensor);
     failures +=
         compare_and_report("torque-impedance", d, f, tb_in, kBoundTorque, tb_tol.abs, tb_tol.rel);
+  }
+  {
+    // Long run: the float impedance-es over 16 s (the inputs replayed 16 times). Its phases are
+    // reduced mod 2 pi (cpg.hpp, extremum_seeking.hpp), so the step's cost must not grow with t:
+    // the last 2 s within 10% of the first 2 s (without the reduction the M4F's float sin/cos go
+    // into their slow argument reduction past 201 rad: 10.6e3 instructions at the start, 69e3
+    // after 14 s).
+    static ci::ImpedanceEsControllerT<float> f(p, ci::ImpedanceEsControllerT<float>::Mode::kEs);
+    constexpr std::size_t kWindows = 8;
+    constexpr std::size_t kPerWindow = 2000;
+    std::uint64_t max_at[kWindows] = {};
+    bool finite = true;
+    for (std::size_t k = 0; k < kWindows * kPerWindow; ++k) {
+      const double* in_k = es_in.in + (k % kSteps) * es_in.inputs;
+      const ci::Vec2<float> q = vec<float>(in_k);
+      const ci::Vec2<float> qd = vec<float>(in_k + 2);
+      if (k == 0) f.reset(q, qd);
+      const std::uint32_t a = InstructionCounter::now();
+      const ci::Vec2<float> tau = f.step(q, qd, kPeriodS);
+      const std::uint64_t n = InstructionCounter::instructions(a, InstructionCounter::now());
+      finite = finite && std::isfinite(tau[0]) && std::isfinite(tau[1]);
+      if (n > max_at[k / kPerWindow]) max_at[k / kPerWindow] = n;
+    }
+    const bool ok = finite && 10U * max_at[kWindows - 1] <= 11U * max_at[0];
+    hal::LogLine<200> line;
+    line.str("impedance-step long run: float impedance-es max instructions per 2 s over 16 s:");
+    for (std::size_t i = 0; i < kWindows; ++i) line.str(" ").u64(max_at[i]);
+    line.str(": ").str(ok ? "PASS" : "FAIL");
+    line.emit(g_log, ok ? hal::LogLevel::kInfo : hal::LogLevel::kError);
+    if (!ok) ++failures;
   }
   hal::LogLine<64> line;
   line.str("impedance-step: ").u64(static_cast<std::uint64_t>(failures)).str(" failures");

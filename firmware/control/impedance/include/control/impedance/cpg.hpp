@@ -25,11 +25,22 @@
 // The time t is kept in double whatever S (the runtime's time is double): summed in float, the
 // 1 ms steps would round by up to half an ulp of t each (0.42 ulp = 0.4 us per step between 8 and
 // 16 s), a phase drift of some 3 ms of time per 8 s; t is rounded to S only where psi is formed.
+// In a scalar type other than double the phase is also reduced: w_j t grows without bound (12 pi
+// t for the 12th harmonic of a 2 s period), and a float psi of a few hundred rad has lost its
+// fraction of a radian to rounding (ulp(377) = 3e-5 rad at 10 s, growing with t) and sends
+// sin/cos into their slow argument reduction (on the M4F's libm past 201 rad, after 5.3 s: the
+// float step's cost rose from 10.6e3 to 69e3 instructions over 16 s). With Omega_j = j w1,
+//   psi_j = j theta + (w_j - Omega_j) t + s_j,   theta = w1 t mod 2 pi,
+// which is the same phase in exact arithmetic; theta is kept in double (summed per step, wrapped)
+// and rounded to S once, and w_j - Omega_j is exactly 0 once converged (and from the start at
+// reset's omega_ratio = 1). The double instantiation forms psi as printed (bit-identical to the
+// untemplated law).
 #pragma once
 
 #include <cmath>
 #include <cstddef>
 #include <span>
+#include <type_traits>
 
 namespace control::impedance {
 
@@ -109,6 +120,7 @@ class Cpg {
     n_ = fit.harmonics;
     g_ = g;
     g0_ = g0;
+    omega1_ = kTwoPi / static_cast<double>(fit.period);
     r0_target_ = fit.a0 / S(2);  // (10) with the constant term of the series (see top)
     for (std::size_t j = 1; j <= n_; ++j) {
       omega_target_[j - 1] = static_cast<S>(j) * fit.omega1();  // (7)
@@ -121,6 +133,7 @@ class Cpg {
   /// omega_ratio * Omega_j; every rate zero; t = 0.
   void reset(S q0, S omega_ratio = S(1)) {
     t_ = 0.0;
+    theta_ = 0.0;
     r0_ = CpgState<S>{q0, S(0)};
     for (std::size_t j = 0; j < n_; ++j) {
       r_[j] = CpgState<S>{S(0), S(0)};
@@ -136,11 +149,17 @@ class Cpg {
     o.qd = r0_.xd;
     o.qdd = r0_.accel(r0_target_, g0_);
     const S t = static_cast<S>(t_);
+    const S theta = static_cast<S>(theta_);
     for (std::size_t j = 0; j < n_; ++j) {
       const S wdd = w_[j].accel(omega_target_[j], g_);
       const S sdd = s_[j].accel(s_target_[j], g_);
       const S rdd = r_[j].accel(r_target_[j], g_);
-      const S psi = w_[j].x * t + s_[j].x;
+      S psi;
+      if constexpr (std::is_same_v<S, double>) {
+        psi = w_[j].x * t + s_[j].x;
+      } else {
+        psi = static_cast<S>(j + 1) * theta + (w_[j].x - omega_target_[j]) * t + s_[j].x;
+      }
       const S psid = w_[j].xd * t + w_[j].x + s_[j].xd;
       const S psidd = wdd * t + S(2) * w_[j].xd + sdd;
       const S sp = std::sin(psi), cp = std::cos(psi);
@@ -162,6 +181,10 @@ class Cpg {
       r_[j].step(r_target_[j], g_, dt);      // (5)
     }
     t_ += period;
+    if constexpr (!std::is_same_v<S, double>) {
+      theta_ += omega1_ * period;
+      if (theta_ >= kTwoPi) theta_ -= kTwoPi;
+    }
   }
 
   [[nodiscard]] std::size_t harmonics() const { return n_; }
@@ -179,7 +202,10 @@ class Cpg {
   std::size_t n_ = 0;
   S g_ = S(10);
   S g0_ = S(10);
+  static constexpr double kTwoPi = 6.283185307179586;
   double t_ = 0.0;
+  double theta_ = 0.0;   ///< w1 t mod 2 pi (the reduced phase of the non-double types)
+  double omega1_ = 0.0;  ///< w1 = 2 pi / T [rad/s]
   S r0_target_ = S(0);
   S omega_target_[MaxHarmonics] = {};
   S s_target_[MaxHarmonics] = {};

@@ -26,11 +26,15 @@
 // vanishes. phi = theta restores it (tests/impedance/es_test.cpp). l_hat is kept in [l_min, l_max]
 // (the observer's Euler step needs l > dt / (2 lambda_min(M)), see disturbance_observer.hpp).
 // As in cpg.hpp the time t of the probe is kept in double whatever S (a float sum of 1 ms steps
-// drifts by some 0.4 us per step past 8 s); it is rounded to S where w t is formed.
+// drifts by some 0.4 us per step past 8 s); it is rounded to S where w t is formed. In a scalar
+// type other than double the probe's phase w t is reduced mod 2 pi in double (summed per step) and
+// rounded to S once, as the CPG's (cpg.hpp: a float w t of hundreds of rad loses its fraction and
+// slows sin's argument reduction); the double instantiation forms w t as printed.
 #pragma once
 
 #include <cmath>
 #include <cstddef>
+#include <type_traits>
 
 namespace control::impedance {
 
@@ -147,20 +151,23 @@ class ExtremumSeeking {
     eta_ = j0;
     xi_ = S(0);
     t_ = 0.0;
+    theta_ = 0.0;
   }
   /// The gain to apply now: l_hat + a sin(w t), inside the bounds.
-  [[nodiscard]] S applied() const {
-    return clamp(ell_hat_ + p_.a * std::sin(p_.omega * static_cast<S>(t_)));
-  }
+  [[nodiscard]] S applied() const { return clamp(ell_hat_ + p_.a * std::sin(probe_phase())); }
   /// One period [s] with the cost J measured under applied().
   void step(S J, double period) {
     const S dt = static_cast<S>(period);
-    const S demod = std::sin(p_.omega * static_cast<S>(t_) - p_.phase);
+    const S demod = std::sin(probe_phase() - p_.phase);
     const S hp = J - eta_;                                             // J - eta
     eta_ += dt * p_.omega_h * hp;                                      // eta'
     xi_ += dt * (-p_.omega_l * xi_ + p_.omega_l * hp * p_.a * demod);  // xi'
     ell_hat_ = clamp(ell_hat_ + dt * p_.k * xi_);                      // l_hat' = k xi
     t_ += period;
+    if constexpr (!std::is_same_v<S, double>) {
+      theta_ += static_cast<double>(p_.omega) * period;
+      if (theta_ >= kTwoPi) theta_ -= kTwoPi;
+    }
   }
   [[nodiscard]] S ell_hat() const { return ell_hat_; }
   [[nodiscard]] S eta() const { return eta_; }
@@ -168,6 +175,15 @@ class ExtremumSeeking {
   [[nodiscard]] const EsParams<S>& params() const { return p_; }
 
  private:
+  static constexpr double kTwoPi = 6.283185307179586;
+  /// w t of the probe: as printed in double, reduced mod 2 pi otherwise.
+  [[nodiscard]] S probe_phase() const {
+    if constexpr (std::is_same_v<S, double>) {
+      return p_.omega * t_;
+    } else {
+      return static_cast<S>(theta_);
+    }
+  }
   [[nodiscard]] S clamp(S v) const {
     return v < p_.ell_min ? p_.ell_min : (v > p_.ell_max ? p_.ell_max : v);
   }
@@ -176,6 +192,7 @@ class ExtremumSeeking {
   S eta_ = S(0);
   S xi_ = S(0);
   double t_ = 0.0;
+  double theta_ = 0.0;  ///< w t mod 2 pi (the reduced phase of the non-double types)
 };
 
 }  // namespace control::impedance
