@@ -14,27 +14,32 @@
 //   d tau / d q_d = d tau / d q = K Lambda (2.6e4 N m/rad), d tau / d qd_d = K + |M| Lambda,
 //   d tau / d qdd_d = |M|   (from (17) and (21); the baseline has K_b = K_z Lambda, D_b = K_z).
 // The largest term is the CPG in float. Its states x in {r_0, r_j} (w_j and s_j start at their
-// targets at rest and stay there) follow x'' = g (g/4 (X - x) - x') by semi-implicit Euler; once
-// dt |x'| is below half an ulp of x the state stops moving while x' settles at g/4 (X - x), so x
-// can stall at |X - x| <= 2 ulp(x) / (g dt) <= 4 u |X| / (g dt) = 200 u |X| (at g = 20 1/s and
-// 1 ms; the transient's accumulated rounding, contracted with the same time constant 2 / g, is of
-// the same order): q_d off by that, qd_d by g/4 of it, qdd_d by up to g^2/2 of it (and the
-// harmonics' factors Omega_j, Omega_j^2); the phase, formed in float as psi_j = j theta + s_j with
-// theta = w1 t mod 2 pi kept in double (cpg.hpp; so it does not grow with t), off by
-// 4 u (2 pi j + |S_j| + 1). The inputs' rounding u |q|, u |qd|;
+// targets at rest and stay there) follow x'' = g (g/4 (X - x) - x') by semi-implicit Euler,
+// integrated in float as the deviation e = x - X (cpg.hpp; summed as x itself, x stalls up to
+// 2 ulp(x) / (g dt) = 100 ulp from X, which made the float reference 10 times worse: 6.6e-6 rad
+// and 0.156 N m measured before). Each step rounds e by u |e|, and the recursion's response to a
+// position perturbation, (1 + g t / 2) exp(-g t / 2), sums to 4 / (g dt) over the steps: the
+// accumulated error is at most 4 u max|e| / (g dt) = 200 u |x0 - X| (g = 20 1/s, 1 ms; x0 the
+// start: q0 for r_0, 0 for r_j), plus u |X| for x = X + e: q_d off by that, qd_d by g/4 of it,
+// qdd_d by up to g^2/2 of it (and the harmonics' factors Omega_j, Omega_j^2); the phase, formed
+// in float as psi_j = j theta + s_j with theta = w1 t mod 2 pi kept in double (cpg.hpp; so it
+// does not grow with t), off by 4 u (2 pi j + |S_j| + 1). The inputs' rounding u |q|, u |qd|;
 // the observer's y = w_hat - qd / l, of size |w| + |qd| / l, rounds by u of that each step and
 // the Euler recursion's contraction (1 - dt / (l lambda(M)) per step) amplifies by at most
-// l_max |M| / dt; the model terms (M, C, G, J in float) 10 u tau_ref. All evaluated from the double
-// run's scales and the CPG's targets in effort_bound(); times kAllowance = 2 for the second-order
-// terms and the extremum-seeking loop (l apart by 2.5e-8 of 1.5e-3 at most, measured).
+// l_max |M| / dt; the model terms (M, C, G, J in float) 10 u tau_ref. All evaluated from the
+// double run's scales and the CPG's targets in effort_bound(); times kAllowance = 2 for the
+// second-order terms and the extremum-seeking loop (l apart by 2.3e-8 of 1.5e-3 at most,
+// measured).
 // Asserted, the float law fed the double run's inputs (its measurements, the sensor's force and,
 // for the observer, the double law's previous effort as the torque of the last period):
-//   max_k |q_d,f - q_d,d| <= the reference's bound (measured 6.6e-6 rad of 3.0e-5 rad),
-//   max_k |tau_f - tau_d| <= the effort bound (measured impedance-es 0.156 N m of 2.14 N m,
-//     impedance-fixed 0.157 of 2.14, torque-impedance 0.136 of 1.73, over tau_ref 131 .. 138 N m;
-//     the CPG's term is 0.86 .. 0.99 N m of the sums, the inputs' 3.5e-3, the observer's 0.08).
+//   max_k |q_d,f - q_d,d| <= the reference's bound (measured 6.2e-7 rad of 7.8e-6 rad),
+//   max_k |tau_f - tau_d| <= the effort bound (measured impedance-es 0.0188 N m of 0.688 N m,
+//     impedance-fixed 0.0188 of 0.688, torque-impedance 0.0132 of 0.465, over tau_ref 131 .. 138
+//     N m; of the sums the CPG's term is 0.23 .. 0.26 N m, the observer's 0.079, the inputs'
+//     3.5e-3: the bound is a worst case, 3% of it is reached).
 // The reference's bound does not grow with the run's length (the phase is reduced): the float
-// and double TaskReference over 60 s stay within it (LongRunReference, measured 6.6e-6 rad).
+// and double TaskReference over 60 s stay within it (LongRunReference, measured 6.2e-7 rad in the
+// first 10 s, 5.2e-7 rad in the last).
 // Switching points: none in this configuration. The law is continuous in its inputs (sat(z / phi)
 // with phi = 0.02 rad/s instead of the printed sgn, the tanh of (15), the effort limit never
 // reached and |det J| far above the J^-T guard: asserted), so every cycle is compared; 0 cycles
@@ -42,17 +47,17 @@
 // slope) the two types may take different signs where z is within rounding of 0, and the effort
 // jumps by 2 k_g on that joint there: such cycles (the signs of z compared, counted) must be under
 // 5% of the run and within the bound plus 2 k_g, every other cycle within the bound (measured:
-// 119 switch cycles of 4000, at most 2.33 N m of 4.09 N m there, 0.134 N m of 1.89 N m elsewhere).
+// 12 switch cycles of 4000, at most 2.21 N m of 2.82 N m there, 0.016 N m of 0.62 N m elsewhere).
 // In closed loop (each law against its own arm) the efforts' difference moves the arm by about
 // dtau / (K Lambda) quasi-statically, times kLoopAllowance = 4 for the loop's sensitivity peak
 // (and the friction's velocity reversals); the tracking error is taken against each run's own
 // q_d, so its difference per cycle is within that plus the reference's bound (asserted; measured
-// 4.8e-4 deg of 0.021 deg). By the triangle inequality the RMS errors differ by no more than that;
+// 5.8e-4 deg of 6.5e-3 deg). By the triangle inequality the RMS errors differ by no more than that;
 // the stated tolerance, asserted, is the tighter claim that float leaves the loop's performance
 // unchanged: RMS tracking error within 2%, RMS force error within 3% (measured: impedance-es
-// 0.003290 / 0.003291 deg and 0.2226 / 0.2211 N, impedance-fixed 0.003294 / 0.003292 deg and
-// 0.2236 / 0.2218 N, torque-impedance 0.006299 / 0.006301 deg and 0.4609 / 0.4618 N, double /
-// float; at most 0.8%).
+// 0.003290 / 0.003291 deg and 0.2226 / 0.2226 N, impedance-fixed 0.003294 / 0.003294 deg and
+// 0.2236 / 0.2234 N, torque-impedance 0.006299 / 0.006299 deg and 0.4609 / 0.4603 N, double /
+// float; at most 0.13%).
 //
 // Float really computes in float: the float instantiation's step results and states are float
 // (static_asserts); on the same inputs its efforts differ from the double law's by more than one
@@ -304,12 +309,16 @@ Bound effort_bound(const ci::ImpedanceParams& p, Law which, const std::vector<Cy
   double dq = 0.0, dqd = 0.0, dqdd = 0.0;
   for (int i = 0; i < 2; ++i) {
     const auto& cpg = law.reference().cpg(i);
-    const double e0 = 4.0 * kU * std::max(std::fabs(cpg.offset_target()), q_max) / (g0 * kT);
+    // the states integrated as deviations from their targets (cpg.hpp): the rounding of x = X + e
+    // plus the recursion's accumulated rounding of e, 4 u max |e| / (g dt) (below)
+    const double x0 = start_pose(p)[i];
+    const double e0 = kU * std::fabs(cpg.offset_target()) +
+                      4.0 * kU * std::fabs(x0 - cpg.offset_target()) / (g0 * kT);
     double a = e0, v = g0 / 4.0 * e0, c = g0 * g0 / 2.0 * e0;
     for (std::size_t j = 1; j <= cpg.harmonics(); ++j) {
       const double r = std::fabs(cpg.amplitude_target(j));
       const double om = cpg.frequency_target(j);
-      const double ej = 4.0 * kU * r / (g * kT);
+      const double ej = kU * r + 4.0 * kU * r / (g * kT);
       // psi_j = j theta + s_j in float, theta = w1 t mod 2 pi (cpg.hpp)
       const double dpsi =
           4.0 * kU * (kTwoPi * static_cast<double>(j) + std::fabs(cpg.phase_target(j)) + 1.0);

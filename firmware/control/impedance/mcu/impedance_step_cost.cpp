@@ -15,7 +15,7 @@
 // images count it (update() adds the boundary's conversions and the telemetry copy).
 //
 // Float against double on those inputs: within the bound tests/scalar/impedance_scalar_test.cpp
-// derives for 4 s of the same task on the same arm (2.14 N m for the impedance laws, 1.73 N m for
+// derives for 4 s of the same task on the same arm (0.688 N m for the impedance laws, 0.465 N m for
 // the baseline, evaluated on that run's scales, which this 1 s of the same loop does not exceed).
 // The law is continuous there (boundary layer phi = 0.02, the effort limit not reached), so
 // every cycle is compared. The float efforts must also differ from the double ones by more than
@@ -51,8 +51,8 @@ constexpr std::size_t kSteps = es_vec::kSteps;
 static_assert(tb_vec::kSteps == kSteps);
 constexpr double kPeriodS = mcu_golden::kImpedancePeriodS;
 constexpr double kU = 0x1p-24;
-constexpr double kBoundImpedance = 2.14;  // [N m], tests/scalar
-constexpr double kBoundTorque = 1.73;     // [N m], tests/scalar
+constexpr double kBoundImpedance = 0.688;  // [N m], tests/scalar
+constexpr double kBoundTorque = 0.465;     // [N m], tests/scalar
 
 double g_tau_d[kSteps][2];
 double g_tau_f[kSteps][2];
@@ -148,7 +148,7 @@ int compare_and_report(const char* name, LawD& law_d, LawF& law_f, const Vectors
       .u64(max_f)
       .str("; float vs double max|dtau| ");
   hal_mcu::sci(line, diff).str(" N m of bound ");
-  line.fixed(bound, 2).str(" (max|tau| ").fixed(ref, 1).str("); double vs recorded ");
+  line.fixed(bound, 3).str(" (max|tau| ").fixed(ref, 1).str("); double vs recorded ");
   hal_mcu::sci(line, golden).str(golden_abs > 0.0 ? "" : " (not checked)");
   line.str(": ").str(ok ? "PASS" : "FAIL");
   line.emit(g_log, ok ? hal::LogLevel::kInfo : hal::LogLevel::kError);

@@ -32,9 +32,9 @@
 // float step's cost rose from 10.6e3 to 69e3 instructions over 16 s). With Omega_j = j w1,
 //   psi_j = j theta + (w_j - Omega_j) t + s_j,   theta = w1 t mod 2 pi,
 // which is the same phase in exact arithmetic; theta is kept in double (summed per step, wrapped)
-// and rounded to S once, and w_j - Omega_j is exactly 0 once converged (and from the start at
-// reset's omega_ratio = 1). The double instantiation forms psi as printed (bit-identical to the
-// untemplated law).
+// and rounded to S once, and w_j - Omega_j (the state's deviation e, see CpgState) is exactly 0
+// from the start at reset's omega_ratio = 1 and decays to 0 otherwise. The double instantiation
+// forms psi as printed (bit-identical to the untemplated law).
 #pragma once
 
 #include <cmath>
@@ -94,14 +94,33 @@ FourierFit<S, MaxHarmonics> fourier_fit(std::span<const S> samples, S period,
 }
 
 /// One critically damped convergence state x'' = g (g/4 (X - x) - x').
+/// In a scalar type other than double the state is integrated as its deviation e = x - X from
+/// the target (x = X + e): the same recursion in exact arithmetic, but x itself, summed in float,
+/// stalls once dt |x'| is below half an ulp of x, up to 2 ulp(x) / (g dt) = 100 ulp from X at
+/// g = 20 1/s and 1 ms (with x' stuck at g/4 (X - x)), while e decays to 0 without a floor. The
+/// double instantiation integrates x as printed (bit-identical to the untemplated law).
 template <typename S>
 struct CpgState {
   S x = S(0);
   S xd = S(0);
-  [[nodiscard]] S accel(S target, S g) const { return g * (g / S(4) * (target - x) - xd); }
+  S e = S(0);  ///< x - X (the non-double types' integrated state)
+  /// At x0 at rest, converging to `target`.
+  [[nodiscard]] static CpgState start(S x0, S target) { return CpgState{x0, S(0), x0 - target}; }
+  [[nodiscard]] S accel(S target, S g) const {
+    if constexpr (std::is_same_v<S, double>) {
+      return g * (g / S(4) * (target - x) - xd);
+    } else {
+      return g * (g / S(4) * (-e) - xd);
+    }
+  }
   void step(S target, S g, S dt) {
     xd += dt * accel(target, g);
-    x += dt * xd;
+    if constexpr (std::is_same_v<S, double>) {
+      x += dt * xd;
+    } else {
+      e += dt * xd;
+      x = target + e;
+    }
   }
 };
 
@@ -134,11 +153,11 @@ class Cpg {
   void reset(S q0, S omega_ratio = S(1)) {
     t_ = 0.0;
     theta_ = 0.0;
-    r0_ = CpgState<S>{q0, S(0)};
+    r0_ = CpgState<S>::start(q0, r0_target_);
     for (std::size_t j = 0; j < n_; ++j) {
-      r_[j] = CpgState<S>{S(0), S(0)};
-      s_[j] = CpgState<S>{s_target_[j], S(0)};
-      w_[j] = CpgState<S>{omega_ratio * omega_target_[j], S(0)};
+      r_[j] = CpgState<S>::start(S(0), r_target_[j]);
+      s_[j] = CpgState<S>::start(s_target_[j], s_target_[j]);
+      w_[j] = CpgState<S>::start(omega_ratio * omega_target_[j], omega_target_[j]);
     }
   }
 
@@ -158,7 +177,7 @@ class Cpg {
       if constexpr (std::is_same_v<S, double>) {
         psi = w_[j].x * t + s_[j].x;
       } else {
-        psi = static_cast<S>(j + 1) * theta + (w_[j].x - omega_target_[j]) * t + s_[j].x;
+        psi = static_cast<S>(j + 1) * theta + w_[j].e * t + s_[j].x;
       }
       const S psid = w_[j].xd * t + w_[j].x + s_[j].xd;
       const S psidd = wdd * t + S(2) * w_[j].xd + sdd;
