@@ -37,7 +37,10 @@
 // Fourier fit are computed in double at construction, the executive's ControlInput/ControlOutput,
 // the force sensor's reading and the telemetry are double and converted at entry and exit, and
 // the time (the law's, the CPG's and the probe's) stays double. Both instantiations are compiled
-// in impedance_laws.cpp.
+// in impedance_laws.cpp. The non-double CPG and extremum-seeking probe differ from the double
+// ones in two places, both exact in real arithmetic: their phases are reduced mod 2 pi, and the
+// CPG's oscillator states are integrated as deviations from their targets (cpg.hpp,
+// extremum_seeking.hpp; float beside double: tests/scalar/impedance_scalar_test.cpp).
 #pragma once
 
 #include <array>
