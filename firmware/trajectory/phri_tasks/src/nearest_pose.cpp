@@ -3,68 +3,114 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <type_traits>
+
+// The float instantiation must compute in float: no silent promotion to double.
+#pragma GCC diagnostic error "-Wdouble-promotion"
 
 namespace trajectory::phri {
 namespace {
 
-using Mat6 = Eigen::Matrix<double, kMaxTaskParams, kMaxTaskParams>;
-using Mat76 = Eigen::Matrix<double, 7, kMaxTaskParams>;
+template <class S>
+using Mat6T = Eigen::Matrix<S, kMaxTaskParams, kMaxTaskParams>;
+template <class S>
+using Mat76T = Eigen::Matrix<S, 7, kMaxTaskParams>;
+
+/// Floor of the Hessian scale (a normal number of S: the double 1e-300 flushes to 0 in float).
+template <class S>
+constexpr S kScaleFloor = S(1e-300);
+template <>
+constexpr float kScaleFloor<float> = 1e-30F;
 
 /// r = W (x - x_d) and Jr = dr/dsigma = -W dx_d/dsigma at the evaluated point.
-void weighted(const DeviationMetric& metric, const math::Pose& x, const TaskPoint& tp,
-              math::Vec7& r, Mat76& jr) {
+template <class S>
+void weighted(const DeviationMetricT<S>& metric, const math::PoseT<S>& x, const TaskPointT<S>& tp,
+              math::Vec7T<S>& r, Mat76T<S>& jr) {
   r = metric.residual(x, tp.pose);
-  jr.topRows<3>() = -metric.position_weight() * tp.d_sigma.topRows<3>();
-  jr.bottomRows<4>() = -metric.orientation_weight() * tp.d_sigma.bottomRows<4>();
+  jr.template topRows<3>() = -metric.position_weight() * tp.d_sigma.template topRows<3>();
+  jr.template bottomRows<4>() = -metric.orientation_weight() * tp.d_sigma.template bottomRows<4>();
+}
+
+/// A positive tolerance raised to `floor`; an "off" (negative) one kept.
+template <class S>
+S raised(double tol, S floor) {
+  const S t = static_cast<S>(tol);
+  return t > S(0) && t < floor ? floor : t;
 }
 
 }  // namespace
 
-void search_box(const Task& task, const TaskParams& sigma_c, const TaskParams& alpha,
-                TaskParams& lo, TaskParams& hi) {
+template <class S>
+SearchTolerances<S> search_tolerances(const NearestPoseSettings& s) {
+  if constexpr (std::is_same_v<S, double>) {
+    return SearchTolerances<S>{s.gradient_tolerance, s.step_tolerance, s.rejected_step_tolerance,
+                               s.decrease_tolerance};
+  } else {
+    constexpr S u = std::numeric_limits<S>::epsilon() / S(2);  // unit roundoff
+    return SearchTolerances<S>{raised<S>(s.gradient_tolerance, S(64) * u),
+                               raised<S>(s.step_tolerance, S(4) * u),
+                               raised<S>(s.rejected_step_tolerance, S(64) * u),
+                               raised<S>(s.decrease_tolerance, S(16) * u)};
+  }
+}
+
+template <class S>
+void search_box(const TaskT<S>& task, const math::NoDeduce<TaskParamsT<S>>& sigma_c,
+                const math::NoDeduce<TaskParamsT<S>>& alpha, math::NoDeduce<TaskParamsT<S>>& lo,
+                math::NoDeduce<TaskParamsT<S>>& hi) {
   lo = task.lower().cwiseMax(sigma_c - alpha);
   hi = task.upper().cwiseMin(sigma_c + alpha);
   for (int i = 0; i < kMaxTaskParams; ++i) {
     if (i >= task.dimension()) {
-      lo(i) = 0.0;
-      hi(i) = 0.0;
+      lo(i) = S(0.0);
+      hi(i) = S(0.0);
     } else if (lo(i) > hi(i)) {
       // sigma_c outside the task's box by more than alpha: search the nearest bound.
-      const double b = sigma_c(i) < task.lower()(i) ? task.lower()(i) : task.upper()(i);
+      const S b = sigma_c(i) < task.lower()(i) ? task.lower()(i) : task.upper()(i);
       lo(i) = b;
       hi(i) = b;
     }
   }
 }
 
-TaskParams uniform_window(const Task& task, double alpha) {
-  TaskParams a = TaskParams::Zero();
+template <class S>
+TaskParamsT<S> uniform_window(const TaskT<S>& task, math::NoDeduce<S> alpha) {
+  TaskParamsT<S> a = TaskParamsT<S>::Zero();
   for (int i = 0; i < task.dimension(); ++i) a(i) = alpha;
   return a;
 }
 
-NearestPoseResult nearest_pose_lm(const Task& task, const DeviationMetric& metric,
-                                  const math::Pose& x_in, const TaskParams& sigma_c,
-                                  const TaskParams& alpha, const NearestPoseSettings& settings,
-                                  TaskPoint& scratch) {
-  NearestPoseResult res;
+template <class S>
+NearestPoseResultT<S> nearest_pose_lm(const TaskT<S>& task,
+                                      const math::NoDeduce<DeviationMetricT<S>>& metric,
+                                      const math::NoDeduce<math::PoseT<S>>& x_in,
+                                      const math::NoDeduce<TaskParamsT<S>>& sigma_c,
+                                      const math::NoDeduce<TaskParamsT<S>>& alpha,
+                                      const NearestPoseSettings& settings,
+                                      math::NoDeduce<TaskPointT<S>>& scratch) {
+  using Params = TaskParamsT<S>;
+  using Mat6s = Mat6T<S>;
+  using Mat76s = Mat76T<S>;
+  const SearchTolerances<S> tol = search_tolerances<S>(settings);
+  NearestPoseResultT<S> res;
   const int m = task.dimension();
-  TaskParams lo;
-  TaskParams hi;
-  search_box(task, sigma_c, alpha, lo, hi);
+  Params lo;
+  Params hi;
+  search_box<S>(task, sigma_c, alpha, lo, hi);
 
-  TaskParams sigma = sigma_c.cwiseMax(lo).cwiseMin(hi);
-  TaskPoint current;  // the accepted point; `scratch` takes the trials
+  Params sigma = sigma_c.cwiseMax(lo).cwiseMin(hi);
+  TaskPointT<S> current;  // the accepted point; `scratch` takes the trials
   task.evaluate(sigma, current);
-  math::Pose x = x_in;
-  x.q = math::quat_align(x_in.q, current.pose.q);
+  math::PoseT<S> x = x_in;
+  x.q = math::quat_align<S>(x_in.q, current.pose.q);
 
-  math::Vec7 r;
-  Mat76 jr;
-  weighted(metric, x, current, r, jr);
-  double f = r.squaredNorm();
-  double mu = settings.initial_damping;
-  bool converged = f == 0.0;
+  math::Vec7T<S> r;
+  Mat76s jr;
+  weighted<S>(metric, x, current, r, jr);
+  S f = r.squaredNorm();
+  S mu = static_cast<S>(settings.initial_damping);
+  bool converged = f == S(0.0);
   int it = 0;
 
   // Secant estimate of the second-order part sum_k r_k d2r_k/dsigma2 of the Hessian of psi / 2,
@@ -72,22 +118,22 @@ NearestPoseResult nearest_pose_lm(const Task& task, const DeviationMetric& metri
   // Gauss-Newton alone converges only linearly. Updated after every accepted step so that
   // S s = (Jr_new - Jr_old)^T r_new (the structured secant condition of Dennis, Gay and Welsch)
   // with the symmetric Powell update; used while H + S stays positive definite.
-  Mat6 sec = Mat6::Zero();
-  Eigen::LDLT<Mat6> ldlt;
+  Mat6s sec = Mat6s::Zero();
+  Eigen::LDLT<Mat6s> ldlt;
   while (!converged && it < settings.max_iterations) {
-    const TaskParams g = jr.transpose() * r;  // (1/2) d psi / d sigma
-    const Mat6 h = jr.transpose() * jr;
-    const double rn = std::sqrt(f);
+    const Params g = jr.transpose() * r;  // (1/2) d psi / d sigma
+    const Mat6s h = jr.transpose() * jr;
+    const S rn = std::sqrt(f);
     // Free variables: not pinned by a bound the gradient pushes against. Stationarity test on
     // the free ones, scale-free: |g_i| <= gtol |Jr_i| |r| (the cosine between the residual and
     // the column; MINPACK's orthogonality test).
     bool free_var[kMaxTaskParams];
     bool stationary = true;
     for (int i = 0; i < kMaxTaskParams; ++i) {
-      const bool pinned = i >= m || lo(i) >= hi(i) || (sigma(i) <= lo(i) && g(i) > 0.0) ||
-                          (sigma(i) >= hi(i) && g(i) < 0.0);
+      const bool pinned = i >= m || lo(i) >= hi(i) || (sigma(i) <= lo(i) && g(i) > S(0.0)) ||
+                          (sigma(i) >= hi(i) && g(i) < S(0.0));
       free_var[i] = !pinned;
-      if (!pinned && std::fabs(g(i)) > settings.gradient_tolerance * std::sqrt(h(i, i)) * rn) {
+      if (!pinned && std::fabs(g(i)) > tol.gradient * std::sqrt(h(i, i)) * rn) {
         stationary = false;
       }
     }
@@ -95,53 +141,52 @@ NearestPoseResult nearest_pose_lm(const Task& task, const DeviationMetric& metri
       converged = true;
       break;
     }
-    const double scale = std::max(h.diagonal().maxCoeff(), 1e-300);
-    TaskParams rhs = TaskParams::Zero();
+    const S scale = std::max(h.diagonal().maxCoeff(), kScaleFloor<S>);
+    Params rhs = Params::Zero();
     for (int i = 0; i < kMaxTaskParams; ++i) {
       if (free_var[i]) rhs(i) = -g(i);
     }
     // (B + mu diag(H)) delta = -g on the free variables, B = H + S, or B = H (Gauss-Newton)
     // when H + S is not positive definite there.
-    Mat6 model = h + sec;
+    Mat6s model = h + sec;
     for (int pass = 0; pass < 2; ++pass) {
-      Mat6 a = Mat6::Identity();
+      Mat6s a = Mat6s::Identity();
       for (int i = 0; i < kMaxTaskParams; ++i) {
         if (!free_var[i]) continue;
         for (int j = 0; j < kMaxTaskParams; ++j) {
           if (free_var[j]) a(i, j) = model(i, j);
         }
-        a(i, i) = model(i, i) + mu * std::max(h(i, i), 1e-12 * scale);
+        a(i, i) = model(i, i) + mu * std::max(h(i, i), S(1e-12) * scale);
       }
       ldlt.compute(a);
-      if (ldlt.info() == Eigen::Success && (ldlt.vectorD().array() > 0.0).all()) break;
+      if (ldlt.info() == Eigen::Success && (ldlt.vectorD().array() > S(0.0)).all()) break;
       model = h;
     }
-    TaskParams delta = ldlt.solve(rhs);
+    Params delta = ldlt.solve(rhs);
     if (!delta.allFinite()) delta = rhs / (mu * scale);  // steepest descent fallback
-    const TaskParams trial = (sigma + delta).cwiseMax(lo).cwiseMin(hi);
-    const TaskParams step = trial - sigma;
+    const Params trial = (sigma + delta).cwiseMax(lo).cwiseMin(hi);
+    const Params step = trial - sigma;
     // Decrease of psi / 2 promised by the quadratic model for the clamped step (times 2: psi).
-    const double predicted = -(2.0 * g.dot(step) + step.dot(model * step));
-    if (step.cwiseAbs().maxCoeff() <=
-            settings.step_tolerance * (1.0 + sigma.cwiseAbs().maxCoeff()) ||
-        predicted <= settings.decrease_tolerance * f) {
+    const S predicted = -(S(2.0) * g.dot(step) + step.dot(model * step));
+    if (step.cwiseAbs().maxCoeff() <= tol.step * (S(1.0) + sigma.cwiseAbs().maxCoeff()) ||
+        predicted <= tol.decrease * f) {
       converged = true;  // nothing left to gain at working precision
       break;
     }
     ++it;
 
     task.evaluate(trial, scratch);
-    math::Vec7 r_trial;
-    Mat76 jr_trial;
-    weighted(metric, x, scratch, r_trial, jr_trial);
-    const double f_trial = r_trial.squaredNorm();
+    math::Vec7T<S> r_trial;
+    Mat76s jr_trial;
+    weighted<S>(metric, x, scratch, r_trial, jr_trial);
+    const S f_trial = r_trial.squaredNorm();
     if (f_trial < f) {
-      const double decrease = f - f_trial;
+      const S decrease = f - f_trial;
       // Structured secant update of S (Powell's symmetric form): S s = y#.
-      const TaskParams y = (jr_trial - jr).transpose() * r_trial;
-      const double ss = step.squaredNorm();
-      if (ss > 0.0) {
-        const TaskParams u = y - sec * step;
+      const Params y = (jr_trial - jr).transpose() * r_trial;
+      const S ss = step.squaredNorm();
+      if (ss > S(0.0)) {
+        const Params u = y - sec * step;
         sec += (u * step.transpose() + step * u.transpose()) / ss -
                (u.dot(step) / (ss * ss)) * (step * step.transpose());
       }
@@ -150,14 +195,14 @@ NearestPoseResult nearest_pose_lm(const Task& task, const DeviationMetric& metri
       r = r_trial;
       jr = jr_trial;
       f = f_trial;
-      mu = std::max(mu * 0.1, 1e-15);
-      if (decrease <= settings.decrease_tolerance * f || f == 0.0) converged = true;
+      mu = std::max(mu * S(0.1), S(1e-15));
+      if (decrease <= tol.decrease * f || f == S(0.0)) converged = true;
     } else {
       // Rejected: sigma, its point, r and jr are kept; a shorter, more gradient-like step next.
       // A rejected step that is already at round-off size means sigma is the minimum.
-      mu *= 10.0;
+      mu *= S(10.0);
       if (step.cwiseAbs().maxCoeff() <=
-          settings.rejected_step_tolerance * (1.0 + sigma.cwiseAbs().maxCoeff())) {
+          tol.rejected_step * (S(1.0) + sigma.cwiseAbs().maxCoeff())) {
         converged = true;
       }
     }
@@ -165,7 +210,7 @@ NearestPoseResult nearest_pose_lm(const Task& task, const DeviationMetric& metri
 
   scratch = current;
   res.sigma = sigma;
-  res.q_aligned = math::quat_align(x_in.q, scratch.pose.q);
+  res.q_aligned = math::quat_align<S>(x_in.q, scratch.pose.q);
   x.q = res.q_aligned;
   res.psi = metric.psi(x, scratch.pose);
   res.iterations = it;
@@ -174,15 +219,20 @@ NearestPoseResult nearest_pose_lm(const Task& task, const DeviationMetric& metri
   return res;
 }
 
-NearestPoseResult nearest_pose(const Task& task, const DeviationMetric& metric, const math::Pose& x,
-                               const TaskParams& sigma_c, const TaskParams& alpha,
-                               const NearestPoseSettings& settings, TaskPoint& scratch) {
+template <class S>
+NearestPoseResultT<S> nearest_pose(const TaskT<S>& task,
+                                   const math::NoDeduce<DeviationMetricT<S>>& metric,
+                                   const math::NoDeduce<math::PoseT<S>>& x,
+                                   const math::NoDeduce<TaskParamsT<S>>& sigma_c,
+                                   const math::NoDeduce<TaskParamsT<S>>& alpha,
+                                   const NearestPoseSettings& settings,
+                                   math::NoDeduce<TaskPointT<S>>& scratch) {
   if (task.has_analytic_nearest()) {
-    NearestPoseResult res;
+    NearestPoseResultT<S> res;
     if (task.nearest_analytic(x, metric, sigma_c, res.sigma)) {
       task.evaluate(res.sigma, scratch);
-      res.q_aligned = math::quat_align(x.q, scratch.pose.q);
-      math::Pose xa = x;
+      res.q_aligned = math::quat_align<S>(x.q, scratch.pose.q);
+      math::PoseT<S> xa = x;
       xa.q = res.q_aligned;
       res.psi = metric.psi(xa, scratch.pose);
       res.iterations = 0;
@@ -191,7 +241,22 @@ NearestPoseResult nearest_pose(const Task& task, const DeviationMetric& metric, 
       return res;
     }
   }
-  return nearest_pose_lm(task, metric, x, sigma_c, alpha, settings, scratch);
+  return nearest_pose_lm<S>(task, metric, x, sigma_c, alpha, settings, scratch);
 }
+
+#define MC_PHRI_NEAREST_INSTANTIATE(S)                                                           \
+  template SearchTolerances<S> search_tolerances<S>(const NearestPoseSettings&);                 \
+  template void search_box<S>(const TaskT<S>&, const TaskParamsT<S>&, const TaskParamsT<S>&,     \
+                              TaskParamsT<S>&, TaskParamsT<S>&);                                 \
+  template NearestPoseResultT<S> nearest_pose_lm<S>(                                             \
+      const TaskT<S>&, const DeviationMetricT<S>&, const math::PoseT<S>&, const TaskParamsT<S>&, \
+      const TaskParamsT<S>&, const NearestPoseSettings&, TaskPointT<S>&);                        \
+  template NearestPoseResultT<S> nearest_pose<S>(                                                \
+      const TaskT<S>&, const DeviationMetricT<S>&, const math::PoseT<S>&, const TaskParamsT<S>&, \
+      const TaskParamsT<S>&, const NearestPoseSettings&, TaskPointT<S>&);                        \
+  template TaskParamsT<S> uniform_window<S>(const TaskT<S>&, S);
+MC_PHRI_NEAREST_INSTANTIATE(double)
+MC_PHRI_NEAREST_INSTANTIATE(float)
+#undef MC_PHRI_NEAREST_INSTANTIATE
 
 }  // namespace trajectory::phri

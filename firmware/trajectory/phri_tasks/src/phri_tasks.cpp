@@ -3,33 +3,40 @@
 #include <algorithm>
 #include <cmath>
 
+// The float instantiations must compute in float: no silent promotion to double.
+#pragma GCC diagnostic error "-Wdouble-promotion"
+
 namespace trajectory::phri {
 namespace {
 
-double clampd(double v, double lo, double hi) { return std::min(std::max(v, lo), hi); }
+template <class S>
+S clampd(S v, S lo, S hi) {
+  return std::min(std::max(v, lo), hi);
+}
 
 /// Exact minimiser of |d - a s1 - b s2|^2 over the box [lo1, hi1] x [lo2, hi2] (a, b linearly
 /// independent): the unconstrained solution when it lies in the box, otherwise (the objective is
 /// a convex quadratic) the best of the four edge minimisers, each a clamped 1-D projection.
-void box_least_squares_2(const math::Vec3& d, const math::Vec3& a, const math::Vec3& b, double lo1,
-                         double hi1, double lo2, double hi2, double& s1, double& s2) {
-  const double aa = a.dot(a);
-  const double bb = b.dot(b);
-  const double ab = a.dot(b);
-  const double ad = a.dot(d);
-  const double bd = b.dot(d);
-  const double det = aa * bb - ab * ab;
-  const double u1 = (bb * ad - ab * bd) / det;
-  const double u2 = (aa * bd - ab * ad) / det;
+template <class S>
+void box_least_squares_2(const math::Vec3T<S>& d, const math::Vec3T<S>& a, const math::Vec3T<S>& b,
+                         S lo1, S hi1, S lo2, S hi2, S& s1, S& s2) {
+  const S aa = a.dot(a);
+  const S bb = b.dot(b);
+  const S ab = a.dot(b);
+  const S ad = a.dot(d);
+  const S bd = b.dot(d);
+  const S det = aa * bb - ab * ab;
+  const S u1 = (bb * ad - ab * bd) / det;
+  const S u2 = (aa * bd - ab * ad) / det;
   if (u1 >= lo1 && u1 <= hi1 && u2 >= lo2 && u2 <= hi2) {
     s1 = u1;
     s2 = u2;
     return;
   }
-  double best = 0.0;
+  S best = S(0.0);
   bool first = true;
-  const auto consider = [&](double c1, double c2) {
-    const double f = (d - a * c1 - b * c2).squaredNorm();
+  const auto consider = [&](S c1, S c2) {
+    const S f = (d - a * c1 - b * c2).squaredNorm();
     if (first || f < best) {
       best = f;
       s1 = c1;
@@ -37,8 +44,8 @@ void box_least_squares_2(const math::Vec3& d, const math::Vec3& a, const math::V
       first = false;
     }
   };
-  for (const double e1 : {lo1, hi1}) consider(e1, clampd((bd - ab * e1) / bb, lo2, hi2));
-  for (const double e2 : {lo2, hi2}) consider(clampd((ad - ab * e2) / aa, lo1, hi1), e2);
+  for (const S e1 : {lo1, hi1}) consider(e1, clampd<S>((bd - ab * e1) / bb, lo2, hi2));
+  for (const S e2 : {lo2, hi2}) consider(clampd<S>((ad - ab * e2) / aa, lo1, hi1), e2);
 }
 
 /// Cubic Hermite basis on t in [0, 1] and its derivative.
@@ -277,121 +284,152 @@ bool PegInHoleTask::nearest_analytic(const math::Pose& x, const DeviationMetric&
 // Cutting arc, seed 004 eq. (27)-(28)
 // ---------------------------------------------------------------------------------------------
 
-CuttingArcTask::CuttingArcTask(const CuttingArcParams& params) : params_(params) {
-  u1_ = params.v1.normalized();
-  u2_ = (params.v2 - params.v2.dot(u1_) * u1_).normalized();
-  k_ = u1_.cross(u2_);
-  q_start_ = math::quat_normalized(params.q_start);
-  TaskParams lo = TaskParams::Zero();
-  TaskParams hi = TaskParams::Zero();
-  lo(0) = params.sigma_min;
-  hi(0) = params.sigma_max;
-  set_bounds(1, lo, hi);
+template <class S>
+CuttingArcTaskT<S>::CuttingArcTaskT(const CuttingArcParams& params) : params_(params) {
+  // The axes in double, rounded to S once.
+  const math::Vec3 u1 = params.v1.normalized();
+  const math::Vec3 u2 = (params.v2 - params.v2.dot(u1) * u1).normalized();
+  u1_ = u1.cast<S>();
+  u2_ = u2.cast<S>();
+  k_ = u1.cross(u2).cast<S>();
+  q_start_ = math::quat_normalized(params.q_start).cast<S>();
+  centre_ = params.centre.cast<S>();
+  radius_ = static_cast<S>(params.radius);
+  turn_sign_ = static_cast<S>(params.orientation_turn_sign);
+  Params lo = Params::Zero();
+  Params hi = Params::Zero();
+  lo(0) = static_cast<S>(params.sigma_min);
+  hi(0) = static_cast<S>(params.sigma_max);
+  this->set_bounds(1, lo, hi);
 }
 
-void CuttingArcTask::evaluate(const TaskParams& sigma, TaskPoint& out) const {
-  const double two_pi = 2.0 * math::kPi;
-  const double th = two_pi * sigma(0);
-  const double c = std::cos(th);
-  const double s = std::sin(th);
-  const double r = params_.radius;
-  out.pose.p = params_.centre + r * (c * u1_ + s * u2_);  // seed 004 eq. (27)
+template <class S>
+void CuttingArcTaskT<S>::evaluate(const Params& sigma, Point& out) const {
+  const S two_pi = S(2.0 * math::kPi);
+  const S th = two_pi * sigma(0);
+  const S c = std::cos(th);
+  const S s = std::sin(th);
+  const S r = radius_;
+  out.pose.p = centre_ + r * (c * u1_ + s * u2_);  // seed 004 eq. (27)
   // seed 004 eq. (28), sign derived (see the header): [cos(pi s), sign sin(pi s) k] * Q_start
   // = Q_gc(sign 2 pi sigma; Q_start, k).
-  const double sg = params_.orientation_turn_sign;
-  out.pose.q = math::great_circle(sg * th, q_start_, k_);
+  const S sg = turn_sign_;
+  out.pose.q = math::great_circle<S>(sg * th, q_start_, k_);
   out.d_sigma.setZero();
-  out.d_sigma.block<3, 1>(0, 0) = two_pi * r * (-s * u1_ + c * u2_);
-  out.d_sigma.block<4, 1>(3, 0) =
-      sg * two_pi * math::great_circle_derivative(sg * th, q_start_, k_);
+  out.d_sigma.template block<3, 1>(0, 0) = two_pi * r * (-s * u1_ + c * u2_);
+  out.d_sigma.template block<4, 1>(3, 0) =
+      sg * two_pi * math::great_circle_derivative<S>(sg * th, q_start_, k_);
 }
 
 // ---------------------------------------------------------------------------------------------
 // Folding, Section VI-B
 // ---------------------------------------------------------------------------------------------
 
-FoldingPlaneTask::FoldingPlaneTask(const FoldingParams& params)
-    : p0_(params.p0), v_(params.v), lambda_(params.lambda.normalized()) {
-  n_ = v_.cross(lambda_).normalized();
-  q_d0_ = math::quat_normalized(params.q_d0);
-  TaskParams lo = TaskParams::Zero();
-  TaskParams hi = TaskParams::Zero();
-  lo(0) = params.sigma1_min;
-  hi(0) = params.sigma1_max;
-  lo(1) = params.sigma2_min;
-  hi(1) = params.sigma2_max;
-  lo(2) = params.sigma3_min;
-  hi(2) = params.sigma3_max;
-  set_bounds(3, lo, hi);
+template <class S>
+FoldingPlaneTaskT<S>::FoldingPlaneTaskT(const FoldingParams& params)
+    : p0_(params.p0.cast<S>()),
+      v_(params.v.cast<S>()),
+      lambda_(params.lambda.normalized().cast<S>()) {
+  n_ = params.v.cross(params.lambda.normalized()).normalized().cast<S>();
+  q_d0_ = math::quat_normalized(params.q_d0).cast<S>();
+  Params lo = Params::Zero();
+  Params hi = Params::Zero();
+  lo(0) = static_cast<S>(params.sigma1_min);
+  hi(0) = static_cast<S>(params.sigma1_max);
+  lo(1) = static_cast<S>(params.sigma2_min);
+  hi(1) = static_cast<S>(params.sigma2_max);
+  lo(2) = static_cast<S>(params.sigma3_min);
+  hi(2) = static_cast<S>(params.sigma3_max);
+  this->set_bounds(3, lo, hi);
 }
 
-void FoldingPlaneTask::evaluate(const TaskParams& sigma, TaskPoint& out) const {
+template <class S>
+void FoldingPlaneTaskT<S>::evaluate(const Params& sigma, Point& out) const {
   out.pose.p = p0_ + sigma(0) * v_ + sigma(1) * lambda_;
-  out.pose.q = math::great_circle(sigma(2), q_d0_, n_);  // Q_gc(sigma_3; Q_d0, n), eq. (35)
+  out.pose.q = math::great_circle<S>(sigma(2), q_d0_, n_);  // Q_gc(sigma_3; Q_d0, n), eq. (35)
   out.d_sigma.setZero();
-  out.d_sigma.block<3, 1>(0, 0) = v_;
-  out.d_sigma.block<3, 1>(0, 1) = lambda_;
-  out.d_sigma.block<4, 1>(3, 2) = math::great_circle_derivative(sigma(2), q_d0_, n_);
+  out.d_sigma.template block<3, 1>(0, 0) = v_;
+  out.d_sigma.template block<3, 1>(0, 1) = lambda_;
+  out.d_sigma.template block<4, 1>(3, 2) = math::great_circle_derivative<S>(sigma(2), q_d0_, n_);
 }
 
-bool FoldingPlaneTask::nearest_analytic(const math::Pose& x, const DeviationMetric& /*metric*/,
-                                        const TaskParams& /*sigma_prev*/, TaskParams& sigma) const {
+template <class S>
+bool FoldingPlaneTaskT<S>::nearest_analytic(const math::PoseT<S>& x,
+                                            const DeviationMetricT<S>& /*metric*/,
+                                            const Params& /*sigma_prev*/, Params& sigma) const {
   sigma.setZero();
-  double s1 = 0.0;
-  double s2 = 0.0;
-  box_least_squares_2(x.p - p0_, v_, lambda_, lower()(0), upper()(0), lower()(1), upper()(1), s1,
-                      s2);
+  S s1 = S(0.0);
+  S s2 = S(0.0);
+  box_least_squares_2<S>(x.p - p0_, v_, lambda_, this->lower()(0), this->upper()(0),
+                         this->lower()(1), this->upper()(1), s1, s2);
   sigma(0) = s1;
   sigma(1) = s2;
   // Appendix A: gamma* = 2 atan2(dQ0^T Q, Q0^T Q), bounded to [sigma3_min, sigma3_max].
-  sigma(2) = math::great_circle_nearest_unsigned(x.q, q_d0_, n_, lower()(2), upper()(2));
+  sigma(2) =
+      math::great_circle_nearest_unsigned<S>(x.q, q_d0_, n_, this->lower()(2), this->upper()(2));
   return true;
 }
 
-FoldingArcTask::FoldingArcTask(const FoldingParams& params)
-    : p_lambda_(params.p_lambda),
-      lambda_(params.lambda.normalized()),
-      p_0b_(params.p0),
-      q_0b_(math::quat_normalized(params.q_d0)) {
-  TaskParams lo = TaskParams::Zero();
-  TaskParams hi = TaskParams::Zero();
-  lo(0) = params.arc_min;
-  hi(0) = params.arc_max;
-  set_bounds(1, lo, hi);
+template <class S>
+FoldingArcTaskT<S>::FoldingArcTaskT(const FoldingParams& params)
+    : p_lambda_(params.p_lambda.cast<S>()),
+      lambda_(params.lambda.normalized().cast<S>()),
+      p_0b_(params.p0.cast<S>()),
+      q_0b_(math::quat_normalized(params.q_d0).cast<S>()) {
+  Params lo = Params::Zero();
+  Params hi = Params::Zero();
+  lo(0) = static_cast<S>(params.arc_min);
+  hi(0) = static_cast<S>(params.arc_max);
+  this->set_bounds(1, lo, hi);
 }
 
-void FoldingArcTask::set_start(const math::Pose& x_switch) {
+template <class S>
+void FoldingArcTaskT<S>::set_start(const math::PoseT<S>& x_switch) {
   p_0b_ = x_switch.p;
-  q_0b_ = math::quat_normalized(x_switch.q);
+  q_0b_ = math::quat_normalized<S>(x_switch.q);
 }
 
-void FoldingArcTask::evaluate(const TaskParams& sigma, TaskPoint& out) const {
-  const double s = sigma(0);
-  const math::Quat rot = math::quat_from_axis_angle(lambda_, s);
-  const math::Vec3 arm = math::quat_to_rotation(rot) * (p_0b_ - p_lambda_);
+template <class S>
+void FoldingArcTaskT<S>::evaluate(const Params& sigma, Point& out) const {
+  const S s = sigma(0);
+  const math::QuatT<S> rot = math::quat_from_axis_angle<S>(lambda_, s);
+  const math::Vec3T<S> arm = math::quat_to_rotation<S>(rot) * (p_0b_ - p_lambda_);
   out.pose.p = p_lambda_ + arm;  // p_lambda + Rot(lambda, sigma) (p_0b - p_lambda)
-  out.pose.q = math::great_circle(s, q_0b_, lambda_);  // Q_gc(sigma; Q_0b, lambda)
+  out.pose.q = math::great_circle<S>(s, q_0b_, lambda_);  // Q_gc(sigma; Q_0b, lambda)
   out.d_sigma.setZero();
-  out.d_sigma.block<3, 1>(0, 0) = lambda_.cross(arm);
-  out.d_sigma.block<4, 1>(3, 0) = math::great_circle_derivative(s, q_0b_, lambda_);
+  out.d_sigma.template block<3, 1>(0, 0) = lambda_.cross(arm);
+  out.d_sigma.template block<4, 1>(3, 0) = math::great_circle_derivative<S>(s, q_0b_, lambda_);
 }
 
-FoldingTask::FoldingTask(const FoldingParams& params) : plane_(params), arc_(params) {}
+template <class S>
+FoldingTaskT<S>::FoldingTaskT(const FoldingParams& params) : plane_(params), arc_(params) {}
 
-const Task& FoldingTask::active() const {
+template <class S>
+const TaskT<S>& FoldingTaskT<S>::active() const {
   if (phase_ == 2) return arc_;
   return plane_;
 }
 
-TaskParams FoldingTask::switch_to_rotation(const math::Pose& x_switch) {
+template <class S>
+TaskParamsT<S> FoldingTaskT<S>::switch_to_rotation(const math::PoseT<S>& x_switch) {
   arc_.set_start(x_switch);
   phase_ = 2;
-  return TaskParams::Zero();
+  return TaskParamsT<S>::Zero();
 }
 
-TaskParams FoldingTask::switch_to_contact() {
+template <class S>
+TaskParamsT<S> FoldingTaskT<S>::switch_to_contact() {
   phase_ = 1;
-  return TaskParams::Zero();
+  return TaskParamsT<S>::Zero();
 }
+
+template class CuttingArcTaskT<double>;
+template class CuttingArcTaskT<float>;
+template class FoldingPlaneTaskT<double>;
+template class FoldingPlaneTaskT<float>;
+template class FoldingArcTaskT<double>;
+template class FoldingArcTaskT<float>;
+template class FoldingTaskT<double>;
+template class FoldingTaskT<float>;
 
 }  // namespace trajectory::phri

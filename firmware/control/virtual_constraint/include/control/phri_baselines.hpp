@@ -21,6 +21,11 @@
 //  - viscous damping -Sigma_2 v throughout.
 // Hence v^T u_T <= 0 at every step (tested): passive by construction, but with no restoring
 // action, so it cannot guarantee the bounds (the seed's point). tau = g(q) + J^T u_T - D_q qdot.
+//
+// Scalar type (issue 8): both are templates on the scalar like the proposed law
+// (GravityCompensationControllerT<S>, DissipativeConstraintControllerT<S>,
+// dissipative_wrench<S>), instantiated for double and float in phri_baselines.cpp; the names of
+// before are the double versions. Parameters stay double, rounded to S at their use.
 #pragma once
 
 #include <cstdint>
@@ -43,26 +48,32 @@ struct GravityCompensationParams {
 };
 
 /// GC: gravity compensation only; with a task set it still reports psi* and the errors.
-class GravityCompensationController {
+template <class S>
+class GravityCompensationControllerT {
  public:
-  GravityCompensationController(const models::lwr4::Model& model,
-                                const GravityCompensationParams& params);
+  using Scalar = S;
+  using JointVectorS = models::lwr4::JointVectorT<S>;
+  using Command = PhriCommandT<S>;
+
+  GravityCompensationControllerT(const models::lwr4::Model& model,
+                                 const GravityCompensationParams& params);
   void configure(const GravityCompensationParams& params);
-  void set_task(const trajectory::phri::Task* task, const trajectory::phri::TaskParams& sigma0);
-  const PhriCommand& step(const JointVector& q, const JointVector& qd);
-  [[nodiscard]] const PhriCommand& command() const { return cmd_; }
+  void set_task(const trajectory::phri::TaskT<S>* task,
+                const trajectory::phri::TaskParamsT<S>& sigma0);
+  const Command& step(const JointVectorS& q, const JointVectorS& qd);
+  [[nodiscard]] const Command& command() const { return cmd_; }
   [[nodiscard]] const PhriCounters& counters() const { return counters_; }
   /// Measure the nearest-pose search of every step with `clock` (PhriCommand::nearest_ns).
   void set_clock(PhriClock* clock) { tracker_.set_clock(clock); }
 
  private:
-  models::lwr4::Model model_;
+  models::lwr4::ModelT<S> model_;
   GravityCompensationParams params_;
-  trajectory::phri::DeviationMetric metric_;
-  models::lwr4::Data data_{};
-  models::lwr4::Jacobian jac_ = models::lwr4::Jacobian::Zero();
-  NearestPoseTracker tracker_{};
-  PhriCommand cmd_{};
+  trajectory::phri::DeviationMetricT<S> metric_;
+  models::lwr4::DataT<S> data_{};
+  models::lwr4::JacobianT<S> jac_ = models::lwr4::JacobianT<S>::Zero();
+  NearestPoseTrackerT<S> tracker_{};
+  Command cmd_{};
   PhriCounters counters_{};
 };
 
@@ -86,37 +97,59 @@ struct DissipativeConstraintParams {
   bool gravity_compensation = true;
 };
 
-struct DissipativeWrenchResult {
-  Wrench fixture = Wrench::Zero();  ///< clamped would-be wrench F_k
-  Wrench applied = Wrench::Zero();  ///< dissipative + redirecting parts
-  Wrench total = Wrench::Zero();    ///< applied - Sigma_2 v
+template <class S>
+struct DissipativeWrenchResultT {
+  WrenchT<S> fixture = WrenchT<S>::Zero();  ///< clamped would-be wrench F_k
+  WrenchT<S> applied = WrenchT<S>::Zero();  ///< dissipative + redirecting parts
+  WrenchT<S> total = WrenchT<S>::Zero();    ///< applied - Sigma_2 v
 };
+using DissipativeWrenchResult = DissipativeWrenchResultT<double>;
 
 /// The DC wrench for deviation e = [e_p; rotation vector] and velocity v (see the top).
-[[nodiscard]] DissipativeWrenchResult dissipative_wrench(const DissipativeConstraintParams& p,
-                                                         const math::Vec6& e, const math::Vec6& v);
+template <class S>
+[[nodiscard]] DissipativeWrenchResultT<S> dissipative_wrench(
+    const DissipativeConstraintParams& p, const math::NoDeduce<math::Vec6T<S>>& e,
+    const math::NoDeduce<math::Vec6T<S>>& v);
+[[nodiscard]] inline DissipativeWrenchResult dissipative_wrench(
+    const DissipativeConstraintParams& p, const math::Vec6& e, const math::Vec6& v) {
+  return dissipative_wrench<double>(p, e, v);
+}
 
-class DissipativeConstraintController {
+template <class S>
+class DissipativeConstraintControllerT {
  public:
-  DissipativeConstraintController(const models::lwr4::Model& model,
-                                  const DissipativeConstraintParams& params);
+  using Scalar = S;
+  using JointVectorS = models::lwr4::JointVectorT<S>;
+  using Command = PhriCommandT<S>;
+
+  DissipativeConstraintControllerT(const models::lwr4::Model& model,
+                                   const DissipativeConstraintParams& params);
   void configure(const DissipativeConstraintParams& params);
-  void set_task(const trajectory::phri::Task* task, const trajectory::phri::TaskParams& sigma0);
-  const PhriCommand& step(const JointVector& q, const JointVector& qd);
-  [[nodiscard]] const PhriCommand& command() const { return cmd_; }
+  void set_task(const trajectory::phri::TaskT<S>* task,
+                const trajectory::phri::TaskParamsT<S>& sigma0);
+  const Command& step(const JointVectorS& q, const JointVectorS& qd);
+  [[nodiscard]] const Command& command() const { return cmd_; }
   [[nodiscard]] const PhriCounters& counters() const { return counters_; }
   /// Measure the nearest-pose search of every step with `clock` (PhriCommand::nearest_ns).
   void set_clock(PhriClock* clock) { tracker_.set_clock(clock); }
 
  private:
-  models::lwr4::Model model_;
+  models::lwr4::ModelT<S> model_;
   DissipativeConstraintParams params_;
-  trajectory::phri::DeviationMetric metric_;
-  models::lwr4::Data data_{};
-  models::lwr4::Jacobian jac_ = models::lwr4::Jacobian::Zero();
-  NearestPoseTracker tracker_{};
-  PhriCommand cmd_{};
+  trajectory::phri::DeviationMetricT<S> metric_;
+  models::lwr4::DataT<S> data_{};
+  models::lwr4::JacobianT<S> jac_ = models::lwr4::JacobianT<S>::Zero();
+  NearestPoseTrackerT<S> tracker_{};
+  Command cmd_{};
   PhriCounters counters_{};
 };
+
+extern template class GravityCompensationControllerT<double>;
+extern template class GravityCompensationControllerT<float>;
+extern template class DissipativeConstraintControllerT<double>;
+extern template class DissipativeConstraintControllerT<float>;
+
+using GravityCompensationController = GravityCompensationControllerT<double>;
+using DissipativeConstraintController = DissipativeConstraintControllerT<double>;
 
 }  // namespace control

@@ -31,6 +31,16 @@
 //
 // Heap-free; one step runs the forward kinematics, the Jacobian, the nearest-pose search and the
 // gravity model.
+//
+// Scalar type (issue 8): the law, its task-space pieces, the tracker and the command are
+// templates on the scalar S (VirtualConstraintControllerT<S>, constraint_wrench<S>(...),
+// PhriCommandT<S>), instantiated for double and float in virtual_constraint.cpp, which computes
+// float in float (-Wdouble-promotion is an error there). The names of before
+// (VirtualConstraintController, PhriCommand, constraint_wrench(...), ...) are the double
+// versions, the same arithmetic expression for expression. Parameters stay double
+// (VirtualConstraintParams, the model as built by make_lwr4_model()): the model and the metric's
+// constants are rounded to S once, the gains at their use; the counters, the clock and the
+// search duration are not scalar-typed. The float law runs on a float task (TaskT<float>).
 #pragma once
 
 #include <cstdint>
@@ -44,6 +54,8 @@ namespace control {
 
 using JointVector = models::lwr4::JointVector;
 using Wrench = math::Vec6;
+template <class S>
+using WrenchT = math::Vec6T<S>;
 
 /// Status bits of one step (PhriCommand::flags).
 enum PhriFlag : std::uint16_t {
@@ -81,24 +93,26 @@ class PhriClock {
 };
 
 /// Everything one step computed (for the drives and for the log).
-struct PhriCommand {
-  JointVector tau = JointVector::Zero();          ///< joint torque command [N m]
-  JointVector tau_gravity = JointVector::Zero();  ///< g(q) part
-  Wrench u_task = Wrench::Zero();                 ///< u_T (eq. (17)) or the baseline's wrench
-  math::Pose x{};                                 ///< tool pose (quaternion aligned to x_d)
-  math::Pose x_desired{};                         ///< x_d(sigma*)
-  math::Vec6 v = math::Vec6::Zero();              ///< tool velocity J qdot
-  trajectory::phri::TaskParams sigma = trajectory::phri::TaskParams::Zero();  ///< sigma*
-  double psi = 0.0;            ///< psi* (measured; may reach or pass 1)
-  double epsilon = 0.0;        ///< T(psi*) as used (psi clamped to psi_guard)
-  double storage = 0.0;        ///< 1/2 k epsilon^2, the potential part of the storage function
-  double pos_error_m = 0.0;    ///< |e_p*|
-  double ang_error_rad = 0.0;  ///< angle of Q_e*
+template <class S>
+struct PhriCommandT {
+  models::lwr4::JointVectorT<S> tau = models::lwr4::JointVectorT<S>::Zero();          ///< [N m]
+  models::lwr4::JointVectorT<S> tau_gravity = models::lwr4::JointVectorT<S>::Zero();  ///< g(q)
+  WrenchT<S> u_task = WrenchT<S>::Zero();     ///< u_T (eq. (17)) or the baseline's wrench
+  math::PoseT<S> x{};                         ///< tool pose (quaternion aligned to x_d)
+  math::PoseT<S> x_desired{};                 ///< x_d(sigma*)
+  math::Vec6T<S> v = math::Vec6T<S>::Zero();  ///< tool velocity J qdot
+  trajectory::phri::TaskParamsT<S> sigma = trajectory::phri::TaskParamsT<S>::Zero();  ///< sigma*
+  S psi = S(0);            ///< psi* (measured; may reach or pass 1)
+  S epsilon = S(0);        ///< T(psi*) as used (psi clamped to psi_guard)
+  S storage = S(0);        ///< 1/2 k epsilon^2, the potential part of the storage function
+  S pos_error_m = S(0);    ///< |e_p*|
+  S ang_error_rad = S(0);  ///< angle of Q_e*
   int nearest_iterations = 0;
   std::int64_t nearest_ns = 0;  ///< duration of the search (0 without a PhriClock)
   bool nearest_analytic = false;
   std::uint16_t flags = kPhriOk;
 };
+using PhriCommand = PhriCommandT<double>;
 
 /// Parameters; the defaults are the seed's cutting-task values (Section VI-A).
 struct VirtualConstraintParams {
@@ -133,51 +147,95 @@ struct VirtualConstraintParams {
 // ---------------------------------------------------------------------------------------------
 
 /// T(psi) = ln(1 / (1 - psi)) (seed 004 eq. (14)), for psi in [0, 1).
-[[nodiscard]] double transformed_error(double psi);
+template <class S>
+[[nodiscard]] S transformed_error(math::NoDeduce<S> psi);
 /// J_T(psi) = dT/dpsi = 1 / (1 - psi) (eq. (15)).
-[[nodiscard]] double transformed_error_gradient(double psi);
+template <class S>
+[[nodiscard]] S transformed_error_gradient(math::NoDeduce<S> psi);
 
 /// e* = [e_p; eps_e] (below eq. (12)): e_p = p - p_d, eps_e the vector part of Q * Q_d^-1
 /// (eq. (32)); x.q should be aligned to x_d.q.
-[[nodiscard]] math::Vec6 pose_error(const math::Pose& x, const math::Pose& xd);
+template <class S>
+[[nodiscard]] math::Vec6T<S> pose_error(const math::NoDeduce<math::PoseT<S>>& x,
+                                        const math::NoDeduce<math::PoseT<S>>& xd);
 
 /// M6 e (M6 = diag(2/m_p I3, 1/(2 m_o) I3)): v^T M6 e* is the first term of psi* dot, eq. (12).
-[[nodiscard]] math::Vec6 weighted_pose_error(const trajectory::phri::DeviationMetric& metric,
-                                             const math::Vec6& e);
+template <class S>
+[[nodiscard]] math::Vec6T<S> weighted_pose_error(
+    const math::NoDeduce<trajectory::phri::DeviationMetricT<S>>& metric,
+    const math::NoDeduce<math::Vec6T<S>>& e);
 
-struct ConstraintWrenchResult {
-  Wrench restoring = Wrench::Zero();  ///< -k T J_T M6 e* (after the guard and the limits)
-  Wrench damping = Wrench::Zero();    ///< -D v
-  Wrench total = Wrench::Zero();      ///< u_T
-  double psi_used = 0.0;              ///< min(psi, psi_guard)
-  double epsilon = 0.0;               ///< T(psi_used)
+template <class S>
+struct ConstraintWrenchResultT {
+  WrenchT<S> restoring = WrenchT<S>::Zero();  ///< -k T J_T M6 e* (after the guard and the limits)
+  WrenchT<S> damping = WrenchT<S>::Zero();    ///< -D v
+  WrenchT<S> total = WrenchT<S>::Zero();      ///< u_T
+  S psi_used = S(0);                          ///< min(psi, psi_guard)
+  S epsilon = S(0);                           ///< T(psi_used)
   bool guarded = false;
   bool saturated = false;
 };
+using ConstraintWrenchResult = ConstraintWrenchResultT<double>;
 
-/// u_T of eq. (17) with the guard and limits described at the top of this file.
-[[nodiscard]] ConstraintWrenchResult constraint_wrench(
-    const trajectory::phri::DeviationMetric& metric, double psi, const math::Vec6& e,
-    const math::Vec6& v, const VirtualConstraintParams& params);
+/// u_T of eq. (17) with the guard and limits described at the top of this file (the gains and
+/// limits of `params` rounded to S).
+template <class S>
+[[nodiscard]] ConstraintWrenchResultT<S> constraint_wrench(
+    const math::NoDeduce<trajectory::phri::DeviationMetricT<S>>& metric, math::NoDeduce<S> psi,
+    const math::NoDeduce<math::Vec6T<S>>& e, const math::NoDeduce<math::Vec6T<S>>& v,
+    const VirtualConstraintParams& params);
 
 /// Local stiffness K = -d(restoring)/dx of the term -k T J_T M6 e* (6 x 6, in the coordinates of
 /// v, sigma* held): the Hessian of the potential 1/2 k T(psi)^2,
 /// K = k J_T^2 (1 + T) g g^T + k T J_T diag(2/m_p I3, eta_e / (4 m_o) I3), g = M6 e*,
 /// with d(T J_T)/dpsi = J_T^2 (1 + T) and the Hessian of psi in a world-frame rotation
 /// eta_e / (4 m_o) I3 (symmetric part). psi is clamped to [0, psi_guard].
-[[nodiscard]] Eigen::Matrix<double, 6, 6> restoring_stiffness(
-    const trajectory::phri::DeviationMetric& metric, double psi, const math::Vec6& e,
-    const VirtualConstraintParams& params);
+template <class S>
+[[nodiscard]] Eigen::Matrix<S, 6, 6> restoring_stiffness(
+    const math::NoDeduce<trajectory::phri::DeviationMetricT<S>>& metric, math::NoDeduce<S> psi,
+    const math::NoDeduce<math::Vec6T<S>>& e, const VirtualConstraintParams& params);
 
 /// Sampled-wall damping wrench -D_s v, D_s = gain (T_s / 2) K; the translational and rotational
 /// parts are scaled down (congruently: D_s stays positive semi-definite) so that one explicit
 /// damping step cannot reverse the velocity, T_s lambda_max(A_pp) |D_s,pp| <= 1 and the same for
 /// the rotational block, with A = J M^-1 J^T the inverse task-space inertia (its translational
 /// [1/kg] and rotational [1/(kg m^2)] diagonal blocks given).
-[[nodiscard]] Wrench sampled_wall_damping(const Eigen::Matrix<double, 6, 6>& stiffness,
-                                          const math::Vec6& v, double gain, double period_s,
-                                          const math::Mat3& inv_inertia_lin,
-                                          const math::Mat3& inv_inertia_ang);
+template <class S>
+[[nodiscard]] WrenchT<S> sampled_wall_damping(
+    const math::NoDeduce<Eigen::Matrix<S, 6, 6>>& stiffness,
+    const math::NoDeduce<math::Vec6T<S>>& v, math::NoDeduce<S> gain, math::NoDeduce<S> period_s,
+    const math::NoDeduce<math::Mat3T<S>>& inv_inertia_lin,
+    const math::NoDeduce<math::Mat3T<S>>& inv_inertia_ang);
+
+// The double names of before.
+[[nodiscard]] inline double transformed_error(double psi) { return transformed_error<double>(psi); }
+[[nodiscard]] inline double transformed_error_gradient(double psi) {
+  return transformed_error_gradient<double>(psi);
+}
+[[nodiscard]] inline math::Vec6 pose_error(const math::Pose& x, const math::Pose& xd) {
+  return pose_error<double>(x, xd);
+}
+[[nodiscard]] inline math::Vec6 weighted_pose_error(const trajectory::phri::DeviationMetric& metric,
+                                                    const math::Vec6& e) {
+  return weighted_pose_error<double>(metric, e);
+}
+[[nodiscard]] inline ConstraintWrenchResult constraint_wrench(
+    const trajectory::phri::DeviationMetric& metric, double psi, const math::Vec6& e,
+    const math::Vec6& v, const VirtualConstraintParams& params) {
+  return constraint_wrench<double>(metric, psi, e, v, params);
+}
+[[nodiscard]] inline Eigen::Matrix<double, 6, 6> restoring_stiffness(
+    const trajectory::phri::DeviationMetric& metric, double psi, const math::Vec6& e,
+    const VirtualConstraintParams& params) {
+  return restoring_stiffness<double>(metric, psi, e, params);
+}
+[[nodiscard]] inline Wrench sampled_wall_damping(const Eigen::Matrix<double, 6, 6>& stiffness,
+                                                 const math::Vec6& v, double gain, double period_s,
+                                                 const math::Mat3& inv_inertia_lin,
+                                                 const math::Mat3& inv_inertia_ang) {
+  return sampled_wall_damping<double>(stiffness, v, gain, period_s, inv_inertia_lin,
+                                      inv_inertia_ang);
+}
 
 // ---------------------------------------------------------------------------------------------
 // Nearest-pose bookkeeping shared by the task-aware controllers.
@@ -185,20 +243,24 @@ struct ConstraintWrenchResult {
 
 /// Holds the task, the previous solution sigma*_{k-1} (the window's centre) and the search
 /// scratch.
-class NearestPoseTracker {
+template <class S>
+class NearestPoseTrackerT {
  public:
+  using Task = trajectory::phri::TaskT<S>;
+  using Params = trajectory::phri::TaskParamsT<S>;
+  using Result = trajectory::phri::NearestPoseResultT<S>;
+
   /// The task must outlive the tracker (or the next set_task()). sigma0: x_d(sigma0) = x_0.
-  void set_task(const trajectory::phri::Task* task, const trajectory::phri::TaskParams& sigma0);
-  [[nodiscard]] const trajectory::phri::Task* task() const { return task_; }
-  [[nodiscard]] const trajectory::phri::TaskParams& sigma() const { return sigma_; }
+  void set_task(const Task* task, const Params& sigma0);
+  [[nodiscard]] const Task* task() const { return task_; }
+  [[nodiscard]] const Params& sigma() const { return sigma_; }
 
   /// One search from the previous solution; stores and returns the new one.
-  const trajectory::phri::NearestPoseResult& update(
-      const math::Pose& x, const trajectory::phri::DeviationMetric& metric, double alpha,
-      const trajectory::phri::NearestPoseSettings& settings);
+  const Result& update(const math::PoseT<S>& x, const trajectory::phri::DeviationMetricT<S>& metric,
+                       S alpha, const trajectory::phri::NearestPoseSettings& settings);
   /// x_d(sigma*) and its derivative after update().
-  [[nodiscard]] const trajectory::phri::TaskPoint& point() const { return point_; }
-  [[nodiscard]] const trajectory::phri::NearestPoseResult& result() const { return result_; }
+  [[nodiscard]] const trajectory::phri::TaskPointT<S>& point() const { return point_; }
+  [[nodiscard]] const Result& result() const { return result_; }
   /// Time source for the search duration (nullptr: not measured).
   void set_clock(PhriClock* clock) { clock_ = clock; }
   /// Duration of the last update()'s search [ns] (0 without a clock).
@@ -207,20 +269,27 @@ class NearestPoseTracker {
  private:
   PhriClock* clock_ = nullptr;
   std::int64_t last_ns_ = 0;
-  const trajectory::phri::Task* task_ = nullptr;
-  trajectory::phri::TaskParams sigma_ = trajectory::phri::TaskParams::Zero();
-  trajectory::phri::TaskPoint point_{};
-  trajectory::phri::NearestPoseResult result_{};
+  const Task* task_ = nullptr;
+  Params sigma_ = Params::Zero();
+  trajectory::phri::TaskPointT<S> point_{};
+  Result result_{};
 };
+using NearestPoseTracker = NearestPoseTrackerT<double>;
 
 // ---------------------------------------------------------------------------------------------
 // The controller (GAC).
 // ---------------------------------------------------------------------------------------------
 
-class VirtualConstraintController {
+template <class S>
+class VirtualConstraintControllerT {
  public:
-  VirtualConstraintController(const models::lwr4::Model& model,
-                              const VirtualConstraintParams& params);
+  using Scalar = S;
+  using JointVectorS = models::lwr4::JointVectorT<S>;
+  using Command = PhriCommandT<S>;
+
+  /// The model in double, rounded to S once.
+  VirtualConstraintControllerT(const models::lwr4::Model& model,
+                               const VirtualConstraintParams& params);
 
   /// New parameters (r_m, theta_m, gains, window...); the task and sigma* are kept.
   void configure(const VirtualConstraintParams& params);
@@ -228,40 +297,51 @@ class VirtualConstraintController {
 
   /// The task to assist (must outlive its use) and the start parameter sigma0 with
   /// x_d(sigma0) = x_0 (Section IV). Also used at the folding phase switch.
-  void set_task(const trajectory::phri::Task* task, const trajectory::phri::TaskParams& sigma0);
+  void set_task(const trajectory::phri::TaskT<S>* task,
+                const trajectory::phri::TaskParamsT<S>& sigma0);
 
   /// One control step from the measured joint angles and rates.
-  const PhriCommand& step(const JointVector& q, const JointVector& qd);
+  const Command& step(const JointVectorS& q, const JointVectorS& qd);
 
-  [[nodiscard]] const PhriCommand& command() const { return cmd_; }
+  [[nodiscard]] const Command& command() const { return cmd_; }
   [[nodiscard]] const PhriCounters& counters() const { return counters_; }
-  [[nodiscard]] const trajectory::phri::DeviationMetric& metric() const { return metric_; }
-  [[nodiscard]] const models::lwr4::Model& model() const { return model_; }
+  [[nodiscard]] const trajectory::phri::DeviationMetricT<S>& metric() const { return metric_; }
+  [[nodiscard]] const models::lwr4::ModelT<S>& model() const { return model_; }
   /// Measure the nearest-pose search of every step with `clock` (PhriCommand::nearest_ns).
   void set_clock(PhriClock* clock) { tracker_.set_clock(clock); }
 
  private:
-  models::lwr4::Model model_;
+  models::lwr4::ModelT<S> model_;
   VirtualConstraintParams params_;
-  trajectory::phri::DeviationMetric metric_;
-  models::lwr4::Data data_{};
-  models::lwr4::Jacobian jac_ = models::lwr4::Jacobian::Zero();
-  models::lwr4::JointMatrix mass_ = models::lwr4::JointMatrix::Zero();
-  NearestPoseTracker tracker_{};
-  PhriCommand cmd_{};
+  trajectory::phri::DeviationMetricT<S> metric_;
+  models::lwr4::DataT<S> data_{};
+  models::lwr4::JacobianT<S> jac_ = models::lwr4::JacobianT<S>::Zero();
+  models::lwr4::JointMatrixT<S> mass_ = models::lwr4::JointMatrixT<S>::Zero();
+  NearestPoseTrackerT<S> tracker_{};
+  Command cmd_{};
   PhriCounters counters_{};
 };
 
 /// Shared pieces of a step: joint measurements checked, gravity, pose, velocity. Returns false
 /// when q is not finite (cmd.tau then holds the previous gravity torque).
-bool phri_measure(const models::lwr4::Model& model, models::lwr4::Data& data,
-                  models::lwr4::Jacobian& jac, bool gravity_compensation, const JointVector& q,
-                  const JointVector& qd_in, JointVector& qd, PhriCommand& cmd,
-                  PhriCounters& counters);
+template <class S>
+bool phri_measure(const models::lwr4::ModelT<S>& model, models::lwr4::DataT<S>& data,
+                  models::lwr4::JacobianT<S>& jac, bool gravity_compensation,
+                  const models::lwr4::JointVectorT<S>& q,
+                  const models::lwr4::JointVectorT<S>& qd_in, models::lwr4::JointVectorT<S>& qd,
+                  PhriCommandT<S>& cmd, PhriCounters& counters);
 
 /// The nearest pose of `tracker` into the command (x aligned, x_d, sigma*, psi*, errors,
 /// iterations) and the counters (iteration maximum, psi maximum, non-converged searches).
-void record_nearest_pose(const NearestPoseTracker& tracker, PhriCommand& cmd,
+template <class S>
+void record_nearest_pose(const NearestPoseTrackerT<S>& tracker, PhriCommandT<S>& cmd,
                          PhriCounters& counters);
+
+extern template class NearestPoseTrackerT<double>;
+extern template class NearestPoseTrackerT<float>;
+extern template class VirtualConstraintControllerT<double>;
+extern template class VirtualConstraintControllerT<float>;
+
+using VirtualConstraintController = VirtualConstraintControllerT<double>;
 
 }  // namespace control

@@ -19,6 +19,13 @@
 //    Every trial point counts as one iteration (one task evaluation and one 6x6 LDLT), so the
 //    cap bounds the work per control cycle deterministically.
 // Heap-free; tests/phri/bench_phri.cpp measures the cost per iteration and per search.
+//
+// Scalar type (issue 8): the search is a template on the task's scalar S, instantiated for
+// double and float in nearest_pose.cpp; the untemplated names are the double versions, the
+// same arithmetic as before. The settings stay double (parameters); the float search uses them
+// as given except that a positive tolerance below what float resolves is raised to it
+// (search_tolerances<float>(): a test that float rounding can meet only by accident would
+// leave every search to run into the iteration cap).
 #pragma once
 
 #include "math/se3.hpp"
@@ -45,36 +52,81 @@ struct NearestPoseSettings {
   double initial_damping = 1e-4;  ///< mu at the start of a call
 };
 
-struct NearestPoseResult {
-  TaskParams sigma = TaskParams::Zero();         ///< sigma*
-  double psi = 0.0;                              ///< psi(x, sigma*) with x's quaternion aligned
-  int iterations = 0;                            ///< LM trials (0 for the closed form)
-  bool converged = false;                        ///< a tolerance was met within the cap
-  bool analytic = false;                         ///< solved in closed form
-  math::Quat q_aligned = math::quat_identity();  ///< x.q or -x.q, the hemisphere of Q_d(sigma*)
+/// The tolerances of NearestPoseSettings in the search's scalar.
+template <class S>
+struct SearchTolerances {
+  S gradient;
+  S step;
+  S rejected_step;
+  S decrease;
 };
+
+/// For double: the settings as given. For float (unit roundoff u = 2^-24) a positive tolerance
+/// is raised to the level float resolves (a negative one, "off", is kept): step 4 u (a relative
+/// step of a few ulps of sigma is no step), rejected step 64 u, decrease 16 u (psi itself is
+/// computed to a few u relative at best; an accepted decrease below that is rounding), gradient
+/// 64 u (g = Jr^T r sums 7 products, each rounded, and r carries the pose's rounding).
+template <class S>
+[[nodiscard]] SearchTolerances<S> search_tolerances(const NearestPoseSettings& s);
+
+template <class S>
+struct NearestPoseResultT {
+  TaskParamsT<S> sigma = TaskParamsT<S>::Zero();  ///< sigma*
+  S psi = S(0);                                   ///< psi(x, sigma*) with x's quaternion aligned
+  int iterations = 0;                             ///< LM trials (0 for the closed form)
+  bool converged = false;                         ///< a tolerance was met within the cap
+  bool analytic = false;                          ///< solved in closed form
+  math::QuatT<S> q_aligned =
+      math::quat_identity<S>();  ///< x.q or -x.q, the hemisphere of Q_d(sigma*)
+};
+using NearestPoseResult = NearestPoseResultT<double>;
 
 /// The search box of (11) with the window: [max(lower, sigma_c - alpha),
 /// min(upper, sigma_c + alpha)] per parameter (alpha per parameter; unused entries zero).
-void search_box(const Task& task, const TaskParams& sigma_c, const TaskParams& alpha,
-                TaskParams& lo, TaskParams& hi);
+template <class S>
+void search_box(const TaskT<S>& task, const math::NoDeduce<TaskParamsT<S>>& sigma_c,
+                const math::NoDeduce<TaskParamsT<S>>& alpha, math::NoDeduce<TaskParamsT<S>>& lo,
+                math::NoDeduce<TaskParamsT<S>>& hi);
 
 /// Bounded LM search alone (the task's closed form is not used). `scratch` is caller storage.
-[[nodiscard]] NearestPoseResult nearest_pose_lm(const Task& task, const DeviationMetric& metric,
-                                                const math::Pose& x, const TaskParams& sigma_c,
-                                                const TaskParams& alpha,
-                                                const NearestPoseSettings& settings,
-                                                TaskPoint& scratch);
+template <class S>
+[[nodiscard]] NearestPoseResultT<S> nearest_pose_lm(
+    const TaskT<S>& task, const math::NoDeduce<DeviationMetricT<S>>& metric,
+    const math::NoDeduce<math::PoseT<S>>& x, const math::NoDeduce<TaskParamsT<S>>& sigma_c,
+    const math::NoDeduce<TaskParamsT<S>>& alpha, const NearestPoseSettings& settings,
+    math::NoDeduce<TaskPointT<S>>& scratch);
 
 /// The nearest desired pose: the closed form when the task has one (global over the box, the
 /// window is not needed), else nearest_pose_lm().
-[[nodiscard]] NearestPoseResult nearest_pose(const Task& task, const DeviationMetric& metric,
-                                             const math::Pose& x, const TaskParams& sigma_c,
-                                             const TaskParams& alpha,
-                                             const NearestPoseSettings& settings,
-                                             TaskPoint& scratch);
+template <class S>
+[[nodiscard]] NearestPoseResultT<S> nearest_pose(const TaskT<S>& task,
+                                                 const math::NoDeduce<DeviationMetricT<S>>& metric,
+                                                 const math::NoDeduce<math::PoseT<S>>& x,
+                                                 const math::NoDeduce<TaskParamsT<S>>& sigma_c,
+                                                 const math::NoDeduce<TaskParamsT<S>>& alpha,
+                                                 const NearestPoseSettings& settings,
+                                                 math::NoDeduce<TaskPointT<S>>& scratch);
 
 /// alpha as one value for the first task.dimension() parameters (the seed's scalar window).
-[[nodiscard]] TaskParams uniform_window(const Task& task, double alpha);
+template <class S>
+[[nodiscard]] TaskParamsT<S> uniform_window(const TaskT<S>& task, math::NoDeduce<S> alpha);
+
+// The scalar is deduced from the task alone (every other argument converts, Eigen expressions
+// included), so the double calls of before read as they did.
+
+#define MC_PHRI_NEAREST_EXTERN(S)                                                                \
+  extern template SearchTolerances<S> search_tolerances<S>(const NearestPoseSettings&);          \
+  extern template void search_box<S>(const TaskT<S>&, const TaskParamsT<S>&,                     \
+                                     const TaskParamsT<S>&, TaskParamsT<S>&, TaskParamsT<S>&);   \
+  extern template NearestPoseResultT<S> nearest_pose_lm<S>(                                      \
+      const TaskT<S>&, const DeviationMetricT<S>&, const math::PoseT<S>&, const TaskParamsT<S>&, \
+      const TaskParamsT<S>&, const NearestPoseSettings&, TaskPointT<S>&);                        \
+  extern template NearestPoseResultT<S> nearest_pose<S>(                                         \
+      const TaskT<S>&, const DeviationMetricT<S>&, const math::PoseT<S>&, const TaskParamsT<S>&, \
+      const TaskParamsT<S>&, const NearestPoseSettings&, TaskPointT<S>&);                        \
+  extern template TaskParamsT<S> uniform_window<S>(const TaskT<S>&, S);
+MC_PHRI_NEAREST_EXTERN(double)
+MC_PHRI_NEAREST_EXTERN(float)
+#undef MC_PHRI_NEAREST_EXTERN
 
 }  // namespace trajectory::phri

@@ -5,6 +5,13 @@
 //
 // Orientation conventions are those of math/quaternion.hpp (scalar first, Hamilton products,
 // world-frame axes): the great circle Q_gc(gamma; Q0, w) of eq. (35) is Rot(w, gamma) * Q0.
+//
+// Scalar type (issue 8): the experiments' tasks, which the controllers run (CuttingArcTaskT<S>,
+// FoldingPlaneTaskT<S>, FoldingArcTaskT<S>, FoldingTaskT<S>), are templates on the scalar,
+// instantiated for double and float in phri_tasks.cpp; CuttingArcTask, FoldingPlaneTask, ...
+// are the double versions, unchanged. Their geometry is given in double (CuttingArcParams,
+// FoldingParams) and the derived constants (orthonormalised axes, normalised quaternions) are
+// computed in double and rounded to S once. Examples II.1-II.5 stay double tasks.
 #pragma once
 
 #include <Eigen/Core>
@@ -314,22 +321,30 @@ struct CuttingArcParams {
 /// printed sign the tool would tilt away from the normal by 4 pi sigma (90 deg at the arc's
 /// end). Tested: the tool z axis stays antiparallel to the radius along the arc.
 /// v2 is orthonormalised against v1 (|v2| = 1.00005 as printed) so that (27) is a circle.
-class CuttingArcTask final : public Task {
+template <class S>
+class CuttingArcTaskT final : public TaskT<S> {
  public:
-  explicit CuttingArcTask(const CuttingArcParams& params = CuttingArcParams{});
+  using typename TaskT<S>::Params;
+  using typename TaskT<S>::Point;
 
-  void evaluate(const TaskParams& sigma, TaskPoint& out) const override;
+  explicit CuttingArcTaskT(const CuttingArcParams& params = CuttingArcParams{});
+
+  void evaluate(const Params& sigma, Point& out) const override;
   [[nodiscard]] const CuttingArcParams& params() const { return params_; }
   /// The unit axis k of the arc.
-  [[nodiscard]] const math::Vec3& axis() const { return k_; }
+  [[nodiscard]] const math::Vec3T<S>& axis() const { return k_; }
 
  private:
   CuttingArcParams params_;
-  math::Vec3 u1_;
-  math::Vec3 u2_;
-  math::Vec3 k_;
-  math::Quat q_start_;
+  math::Vec3T<S> centre_;
+  S radius_;
+  S turn_sign_;
+  math::Vec3T<S> u1_;
+  math::Vec3T<S> u2_;
+  math::Vec3T<S> k_;
+  math::QuatT<S> q_start_;
 };
+using CuttingArcTask = CuttingArcTaskT<double>;
 
 // ----------------------------------------------------------------------------------------------
 // Folding experiment (Section VI-B).
@@ -358,67 +373,88 @@ struct FoldingParams {
 /// Decoupled, so the nearest pose is analytic: the position is projected onto the bounded plane
 /// (an exact 2-D box-constrained least squares; v is not quite unit as printed), the orientation
 /// by Appendix A's gamma* = 2 atan2(dQ0^T Q, Q0^T Q), bounded, either sign of Q.
-class FoldingPlaneTask final : public Task {
+template <class S>
+class FoldingPlaneTaskT final : public TaskT<S> {
  public:
-  explicit FoldingPlaneTask(const FoldingParams& params = FoldingParams{});
+  using typename TaskT<S>::Params;
+  using typename TaskT<S>::Point;
 
-  void evaluate(const TaskParams& sigma, TaskPoint& out) const override;
+  explicit FoldingPlaneTaskT(const FoldingParams& params = FoldingParams{});
+
+  void evaluate(const Params& sigma, Point& out) const override;
   [[nodiscard]] bool has_analytic_nearest() const override { return true; }
-  bool nearest_analytic(const math::Pose& x, const DeviationMetric& metric,
-                        const TaskParams& sigma_prev, TaskParams& sigma) const override;
-  [[nodiscard]] const math::Vec3& normal() const { return n_; }
+  bool nearest_analytic(const math::PoseT<S>& x, const DeviationMetricT<S>& metric,
+                        const Params& sigma_prev, Params& sigma) const override;
+  [[nodiscard]] const math::Vec3T<S>& normal() const { return n_; }
 
  private:
-  math::Vec3 p0_;
-  math::Vec3 v_;
-  math::Vec3 lambda_;
-  math::Vec3 n_;
-  math::Quat q_d0_;
+  math::Vec3T<S> p0_;
+  math::Vec3T<S> v_;
+  math::Vec3T<S> lambda_;
+  math::Vec3T<S> n_;
+  math::QuatT<S> q_d0_;
 };
+using FoldingPlaneTask = FoldingPlaneTaskT<double>;
 
 /// Folding phase 2 (rotation about the contact line): p_d(sigma) = p_lambda + Rot(lambda, sigma)
 /// (p_0b - p_lambda), Q_d(sigma) = Q_gc(sigma; Q_0b, lambda), with (p_0b, Q_0b) the tool pose at
 /// the phase switch, so x_d(0) = x at the switch (psi* = 0). Position and orientation share
 /// sigma with different frequencies (1 and 1/2 in sigma): no closed form, the bounded LM search
 /// solves it (as the seed did, with dlib).
-class FoldingArcTask final : public Task {
+template <class S>
+class FoldingArcTaskT final : public TaskT<S> {
  public:
-  explicit FoldingArcTask(const FoldingParams& params = FoldingParams{});
+  using typename TaskT<S>::Params;
+  using typename TaskT<S>::Point;
+
+  explicit FoldingArcTaskT(const FoldingParams& params = FoldingParams{});
 
   /// Sets p_0b, Q_0b.
-  void set_start(const math::Pose& x_switch);
-  void evaluate(const TaskParams& sigma, TaskPoint& out) const override;
+  void set_start(const math::PoseT<S>& x_switch);
+  void evaluate(const Params& sigma, Point& out) const override;
 
  private:
-  math::Vec3 p_lambda_;
-  math::Vec3 lambda_;
-  math::Vec3 p_0b_;
-  math::Quat q_0b_;
+  math::Vec3T<S> p_lambda_;
+  math::Vec3T<S> lambda_;
+  math::Vec3T<S> p_0b_;
+  math::QuatT<S> q_0b_;
 };
+using FoldingArcTask = FoldingArcTaskT<double>;
 
 /// The two phases of the folding task and the switch between them (a command of the operator:
 /// a key press in the seed).
-class FoldingTask {
+template <class S>
+class FoldingTaskT {
  public:
-  explicit FoldingTask(const FoldingParams& params = FoldingParams{});
+  explicit FoldingTaskT(const FoldingParams& params = FoldingParams{});
 
   /// 1 (contact) or 2 (rotation about the contact line).
   [[nodiscard]] int phase() const { return phase_; }
-  [[nodiscard]] const Task& active() const;
-  [[nodiscard]] const FoldingPlaneTask& contact_phase() const { return plane_; }
-  [[nodiscard]] const FoldingArcTask& rotation_phase() const { return arc_; }
+  [[nodiscard]] const TaskT<S>& active() const;
+  [[nodiscard]] const FoldingPlaneTaskT<S>& contact_phase() const { return plane_; }
+  [[nodiscard]] const FoldingArcTaskT<S>& rotation_phase() const { return arc_; }
 
   /// Switches to phase 2 from the current tool pose; returns sigma_0 of phase 2 (zero), the
   /// parameter at which x_d = x_switch.
-  TaskParams switch_to_rotation(const math::Pose& x_switch);
+  TaskParamsT<S> switch_to_rotation(const math::PoseT<S>& x_switch);
   /// Back to phase 1; returns the phase 1 start sigma (zero: x_d = x_0).
-  TaskParams switch_to_contact();
+  TaskParamsT<S> switch_to_contact();
 
  private:
-  FoldingPlaneTask plane_;
-  FoldingArcTask arc_;
+  FoldingPlaneTaskT<S> plane_;
+  FoldingArcTaskT<S> arc_;
   int phase_ = 1;
 };
+using FoldingTask = FoldingTaskT<double>;
+
+extern template class CuttingArcTaskT<double>;
+extern template class CuttingArcTaskT<float>;
+extern template class FoldingPlaneTaskT<double>;
+extern template class FoldingPlaneTaskT<float>;
+extern template class FoldingArcTaskT<double>;
+extern template class FoldingArcTaskT<float>;
+extern template class FoldingTaskT<double>;
+extern template class FoldingTaskT<float>;
 
 // ----------------------------------------------------------------------------------------------
 // Experiment set-ups: initial joint angles and tool frames.
