@@ -9,3 +9,12 @@ mc_add_gtest(NAME scalar_lwr4_test
   SOURCES lwr4_scalar_test.cpp
   LIBS fw_model_lwr4
   LABELS unit math)
+
+# Seed 004's virtual-constraint law (GAC) in float beside double on the cutting task against the
+# simulated LWR4+ and hand (bound derived in the file); the float law heap-free. Labels control
+# phri closedloop, outside the sanitizer pass like scalar_hexapod_test (0.2 s in the release
+# tree, 2 min under ASan in Debug: two 2 s closed-loop runs of the arm at 10 kHz).
+mc_add_gtest(NAME scalar_vc_test
+  SOURCES vc_scalar_test.cpp
+  LIBS fw_virtual_constraint mc_test_alloc_hooks
+  LABELS control phri closedloop)
