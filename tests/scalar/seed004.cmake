@@ -18,3 +18,15 @@ mc_add_gtest(NAME scalar_vc_test
   SOURCES vc_scalar_test.cpp
   LIBS fw_virtual_constraint mc_test_alloc_hooks
   LABELS control phri closedloop)
+
+# The virtual-constraint step (GAC, cutting task) in double and in float on the Cortex-M targets,
+# the float torques checked against the double ones on the same inputs within the bound of
+# vc_scalar_test.cpp (firmware/control/virtual_constraint/mcu/phri_step_cost.cpp under
+# qemu-system-arm; tools/mcu-run builds the cross tree on demand, skips with 77 where the
+# toolchain or qemu is missing).
+foreach(preset cortex-m7 cortex-m4f)
+  add_test(NAME mcu.${preset}.vc_step_cost
+    COMMAND ${PROJECT_SOURCE_DIR}/tools/mcu-run ${preset} phri_step_cost)
+  set_tests_properties(mcu.${preset}.vc_step_cost PROPERTIES LABELS "mcu" SKIP_RETURN_CODE 77
+    TIMEOUT 600 PASS_REGULAR_EXPRESSION "vc-step: 0 failures.*exit status 0")
+endforeach()

@@ -1,10 +1,23 @@
-// Bare-metal image: the cost of seed 004's control step on the Cortex-M target, counted with
-// SysTick. Run under qemu-system-arm with `-icount shift=0` (one instruction per virtual
-// nanosecond), the SysTick ticks are instruction counts (25 MHz core clock of the mps2 boards:
-// 40 instructions per tick; a calibration loop of known length checks the conversion). The
-// numbers are instructions, not cycles: a Cortex-M7 retires up to two per cycle but double
-// divides, square roots and the library's sin/cos take many. It also links the controller
-// without a heap (hal/mcu wraps malloc).
+// Bare-metal image: the cost of seed 004's virtual-constraint step (GAC, the cutting task of
+// Section VI-A) in double and in float on the Cortex-M target (issue 8: the M4F's FPU is single
+// precision, so its double law runs in libgcc's software double), and the float law checked
+// against the double one on the same inputs. Counted with SysTick under qemu-system-arm
+// `-icount shift=0` (hal_mcu/instruction_counter.hpp: one instruction per virtual nanosecond,
+// 40 per tick); the numbers are instructions, not cycles (see the README's timing section for
+// the cycles-per-instruction assumption).
+//
+// Inputs: 300 cycles of the tool moving along the cutting arc (sigma from 0.005 at 0.055 /s) and
+// wobbling off it by a few millimetres and about a degree, the joint angles put there by damped
+// least squares (not timed), rates by difference; both laws see the same q, qdot (the float law
+// rounded to float at its input). Check, every cycle away from a switch of the law (the psi guard,
+// the wrench limits, sigma* on the task's bound; counted): every joint's float torque within the
+// per-cycle bound derived in tests/scalar/vc_scalar_test.cpp (the same formula, evaluated on the
+// double law's command), and the float torques differ from the double ones (the float path is
+// float). Then the cost alone, double and float on the same inputs (their torques finite and
+// different), of the folding task's two phases with the folding parameters (phase 1: the closed
+// form of the plane and great circle; phase 2: the LM search on the arc about the contact line)
+// and of the DC baseline on the cutting arc. Links without a heap (hal/mcu wraps malloc). Exit
+// status: the number of failed checks.
 #include <Eigen/Cholesky>
 #include <array>
 #include <cmath>
@@ -14,6 +27,7 @@
 #include "control/virtual_constraint.hpp"
 #include "hal/log.hpp"
 #include "hal_mcu/entry.hpp"
+#include "hal_mcu/instruction_counter.hpp"
 #include "hal_mcu/semihosting.hpp"
 #include "models/lwr4.hpp"
 #include "trajectory/nearest_pose.hpp"
@@ -24,25 +38,13 @@ namespace {
 namespace tp = trajectory::phri;
 namespace lwr4 = models::lwr4;
 using control::JointVector;
-
-volatile std::uint32_t* const kSysTickCsr = reinterpret_cast<volatile std::uint32_t*>(0xE000E010);
-volatile std::uint32_t* const kSysTickRvr = reinterpret_cast<volatile std::uint32_t*>(0xE000E014);
-volatile std::uint32_t* const kSysTickCvr = reinterpret_cast<volatile std::uint32_t*>(0xE000E018);
-constexpr std::uint32_t kInstructionsPerTick = 40;  // 1 ns per instruction, 25 MHz SysTick
+using hal_mcu::InstructionCounter;
 
 hal_mcu::SemihostingLogSink g_log;
 
-void systick_start() {
-  *kSysTickRvr = 0x00FFFFFFU;
-  *kSysTickCvr = 0U;
-  *kSysTickCsr = 0x5U;  // enable, core clock, no interrupt
-}
-
-std::uint32_t now() { return *kSysTickCvr; }
-
-/// Ticks from a to b of the 24-bit down counter.
-std::uint32_t elapsed(std::uint32_t a, std::uint32_t b) { return (a - b) & 0x00FFFFFFU; }
-
+constexpr int kSteps = 300;
+constexpr double kPeriodS = 1e-3;
+constexpr double kU = 0x1p-24;
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 JointVector from_deg(const std::array<double, 7>& d) {
@@ -83,145 +85,268 @@ JointVector reach(const lwr4::Model& m, JointVector q, const math::Pose& goal) {
   return q;
 }
 
-void report(const char* what, std::uint64_t total_ticks, std::uint32_t max_ticks, int n,
-            int iterations_max) {
-  hal::LogLine<160> line;
-  line.str(what)
-      .str(": mean ")
-      .u64(total_ticks * kInstructionsPerTick / static_cast<std::uint64_t>(n))
-      .str(" instructions, max ")
-      .u64(static_cast<std::uint64_t>(max_ticks) * kInstructionsPerTick)
-      .str(", LM iterations max ")
-      .u64(static_cast<std::uint64_t>(iterations_max));
-  line.emit(g_log, hal::LogLevel::kInfo);
+/// The per-joint bound of tests/scalar/vc_scalar_test.cpp (derivation there) for one cycle of
+/// the double law: its command, the Jacobian at q, the inputs.
+JointVector torque_bound(const control::PhriCommand& c, const lwr4::Jacobian& jac,
+                         const JointVector& q, const JointVector& qd,
+                         const control::VirtualConstraintParams& p) {
+  const tp::DeviationMetric metric(p.r_m, p.theta_m);
+  double jq = 0.0;
+  double sq = 0.0;
+  double jqd = 0.0;
+  double sqd = 0.0;
+  for (int i = 0; i < 7; ++i) {
+    jq += jac.col(i).head<3>().norm() * std::fabs(q(i));
+    sq += std::fabs(q(i));
+    jqd += jac.col(i).norm() * std::fabs(qd(i));
+    sqd += std::fabs(qd(i));
+  }
+  const double dx = (203.0 + 91.0 + 4.0) * kU + jq * kU;
+  const double dth = (144.0 + 452.0 + 16.0) * kU + sq * kU;
+  math::Vec6 e;
+  e.head<3>() = c.x.p - c.x_desired.p;
+  e.tail<3>() = math::quat_multiply(c.x.q, math::quat_conjugate(c.x_desired.q)).tail<3>();
+  math::Vec6 g;
+  g.head<3>() = (2.0 / metric.m_p()) * e.head<3>();
+  g.tail<3>() = (1.0 / (2.0 * metric.m_o())) * e.tail<3>();
+  const double psi = std::fmin(std::fmax(c.psi, 0.0), p.psi_guard);
+  const double t = std::log(1.0 / (1.0 - psi));
+  const double jt = 1.0 / (1.0 - psi);
+  const double k_gg = p.k * jt * jt * (1.0 + t) * g.squaredNorm();
+  const double k_diag = p.k * t * jt * std::fmax(2.0 / metric.m_p(), 1.0 / (4.0 * metric.m_o()));
+  const double r_norm = p.k * t * jt * g.norm();
+  const double dpsi = 8.0 * kU / metric.m_o() + 3.0 * kU * psi;
+  const double d_r = (k_gg + k_diag) * std::hypot(dx, dth) +
+                     p.k * jt * jt * (1.0 + t) * g.norm() * dpsi + 8.0 * kU * r_norm;
+  const double du = d_r + p.d.maxCoeff() * (536.0 * kU * sqd + 8.0 * kU * jqd);
+  const double u_norm = c.u_task.norm();
+  JointVector b;
+  for (int i = 0; i < 7; ++i) {
+    const double ji = jac.col(i).norm();
+    b(i) = 9.3e4 * kU + 17.5 * 9.81 * 1.305 * sq * kU + (536.0 * kU + 7.0 * kU * ji) * u_norm +
+           ji * du;
+  }
+  return 2.0 * b;
 }
 
-/// n control steps along the task (sigma(t) = s0 + rate t) with the wobbling goal.
-template <typename Controller>
-void measure(const char* what, Controller& c, const lwr4::Model& m, const tp::Task& task,
-             JointVector q, const tp::TaskParams& s0, const tp::TaskParams& rate, int n) {
+struct Cost {
   std::uint64_t total = 0;
-  std::uint32_t worst = 0;
+  std::uint64_t max = 0;
+  void add(std::uint64_t n) {
+    total += n;
+    if (n > max) max = n;
+  }
+};
+
+/// n steps of a double and a float controller along `task_d` (sigma(t) = s0 + rate t, the
+/// wobbling goal), the same inputs to both; reports their costs; returns 1 when a float torque
+/// is not finite or none differs from the double one.
+template <typename Ctrl, typename CtrlF>
+int cost_only(const char* what, Ctrl& cd, CtrlF& cf, const lwr4::Model& m, const tp::Task& task_d,
+              JointVector q, const tp::TaskParams& s0, const tp::TaskParams& rate, int n) {
+  Cost cost_d;
+  Cost cost_f;
+  bool finite = true;
+  bool differs = false;
+  double max_diff = 0.0;
   JointVector q_prev = q;
   for (int k = 0; k < n; ++k) {
-    const double t = 1e-3 * k;
-    q = reach(m, q, wobble(task.pose(s0 + rate * t), t));
-    const JointVector qd = (q - q_prev) / 1e-3;
+    const double t = kPeriodS * k;
+    q = reach(m, q, wobble(task_d.pose(s0 + rate * t), t));
+    const JointVector qd = (q - q_prev) / kPeriodS;
     q_prev = q;
-    const std::uint32_t a = now();
-    const control::PhriCommand& cmd = c.step(q, qd);
-    const std::uint32_t b = now();
-    (void)cmd;
-    const std::uint32_t e = elapsed(a, b);
-    total += e;
-    if (e > worst) worst = e;
+    const lwr4::JointVectorT<float> qf = q.cast<float>();
+    const lwr4::JointVectorT<float> qdf = qd.cast<float>();
+    std::uint32_t a = InstructionCounter::now();
+    const JointVector td = cd.step(q, qd).tau;
+    cost_d.add(InstructionCounter::instructions(a, InstructionCounter::now()));
+    a = InstructionCounter::now();
+    const JointVector tf = cf.step(qf, qdf).tau.template cast<double>();
+    cost_f.add(InstructionCounter::instructions(a, InstructionCounter::now()));
+    finite = finite && tf.allFinite();
+    if (tf != td) differs = true;
+    max_diff = std::fmax(max_diff, (tf - td).cwiseAbs().maxCoeff());
   }
-  report(what, total, worst, n, c.counters().nearest_iterations_max);
+  const bool ok = finite && differs;
+  hal::LogLine<240> line;
+  line.str("vc-step ")
+      .str(what)
+      .str(": double mean ")
+      .u64(cost_d.total / static_cast<std::uint64_t>(n))
+      .str(" max ")
+      .u64(cost_d.max)
+      .str(" instructions; float mean ")
+      .u64(cost_f.total / static_cast<std::uint64_t>(n))
+      .str(" max ")
+      .u64(cost_f.max)
+      .str("; LM iterations max ")
+      .u64(static_cast<std::uint64_t>(cd.counters().nearest_iterations_max))
+      .str(" / ")
+      .u64(static_cast<std::uint64_t>(cf.counters().nearest_iterations_max))
+      .str("; max|dtau| ")
+      .fixed(1e6 * max_diff, 1)
+      .str(" uN m")
+      .str(ok ? ": PASS" : ": FAIL");
+  line.emit(g_log, hal::LogLevel::kInfo);
+  return ok ? 0 : 1;
 }
 
 }  // namespace
 
 extern "C" int mcu_main() {
-  systick_start();
-  // Calibration: 20000 iterations of a 2-instruction loop = 40000 instructions = 1000 ticks.
+  InstructionCounter::start();
   {
-    const std::uint32_t a = now();
-    std::uint32_t r = 20000;
-    __asm__ volatile(
-        "1: subs %0, %0, #1\n"
-        "   bne 1b\n"
-        : "+r"(r));
-    const std::uint32_t b = now();
     hal::LogLine<96> line;
     line.str("calibration: 40000-instruction loop = ")
-        .u64(static_cast<std::uint64_t>(elapsed(a, b)) * kInstructionsPerTick)
+        .u64(InstructionCounter::calibrate())
         .str(" counted instructions");
     line.emit(g_log, hal::LogLevel::kInfo);
   }
+  lwr4::Model model = lwr4::make_lwr4_model();
+  model.tool.p = math::Vec3(0.0, 0.0, tp::kCuttingToolLength);
+  const control::VirtualConstraintParams params{};
+  static const tp::CuttingArcTask task_d;
+  static const tp::CuttingArcTaskT<float> task_f;
+  static control::VirtualConstraintController law_d(model, params);
+  static control::VirtualConstraintControllerT<float> law_f(model, params);
+  law_d.set_task(&task_d, tp::TaskParams::Zero());
+  law_f.set_task(&task_f, tp::TaskParamsT<float>::Zero());
 
-  lwr4::Model cut_model = lwr4::make_lwr4_model();
-  cut_model.tool.p = math::Vec3(0.0, 0.0, tp::kCuttingToolLength);
+  Cost cost_d;
+  Cost cost_f;
+  double max_diff = 0.0;
+  double max_ratio = 0.0;
+  double psi_max = 0.0;
+  int switches = 0;
+  int violations = 0;
+  bool differs = false;
+  bool finite = true;
+  lwr4::Data d;
+  lwr4::Jacobian jac;
+  JointVector q = from_deg(tp::kCuttingQ0Deg);
+  JointVector q_prev = q;
+  for (int k = 0; k < kSteps; ++k) {
+    const double t = kPeriodS * k;
+    tp::TaskParams s = tp::TaskParams::Zero();
+    s(0) = 0.005 + 0.055 * t;
+    q = reach(model, q, wobble(task_d.pose(s), t));
+    const JointVector qd = (q - q_prev) / kPeriodS;
+    q_prev = q;
+    const lwr4::JointVectorT<float> qf = q.cast<float>();
+    const lwr4::JointVectorT<float> qdf = qd.cast<float>();
+
+    std::uint32_t a = InstructionCounter::now();
+    const control::PhriCommand& cd = law_d.step(q, qd);
+    cost_d.add(InstructionCounter::instructions(a, InstructionCounter::now()));
+    a = InstructionCounter::now();
+    const control::PhriCommandT<float>& cf = law_f.step(qf, qdf);
+    cost_f.add(InstructionCounter::instructions(a, InstructionCounter::now()));
+
+    const JointVector tf = cf.tau.cast<double>();
+    finite = finite && tf.allFinite();
+    if (tf != cd.tau) differs = true;
+    const JointVector diff = (tf - cd.tau).cwiseAbs();
+    max_diff = std::fmax(max_diff, diff.maxCoeff());
+    psi_max = std::fmax(psi_max, cd.psi);
+    const bool on_switch =
+        (cd.flags & (control::kPhriPsiGuard | control::kPhriWrenchSaturated)) != 0 ||
+        cd.psi > 0.99 || cd.sigma(0) <= task_d.lower()(0) + 1e-6 ||
+        cd.sigma(0) >= task_d.upper()(0) - 1e-6;
+    if (on_switch) {
+      ++switches;
+      continue;
+    }
+    lwr4::forward_kinematics(model, d, q);
+    lwr4::tool_jacobian(d, jac);
+    const JointVector b = torque_bound(cd, jac, q, qd, params);
+    max_ratio = std::fmax(max_ratio, diff.cwiseQuotient(b).maxCoeff());
+    for (int i = 0; i < 7; ++i) {
+      if (!(diff(i) <= b(i))) ++violations;
+    }
+  }
+  const bool ok = finite && differs && violations == 0 && switches <= kSteps / 20;
+  {
+    hal::LogLine<240> line;
+    line.str("vc-step GAC cutting: double mean ")
+        .u64(cost_d.total / kSteps)
+        .str(" max ")
+        .u64(cost_d.max)
+        .str(" instructions; float mean ")
+        .u64(cost_f.total / kSteps)
+        .str(" max ")
+        .u64(cost_f.max)
+        .str("; LM iterations max ")
+        .u64(static_cast<std::uint64_t>(law_d.counters().nearest_iterations_max))
+        .str(" / ")
+        .u64(static_cast<std::uint64_t>(law_f.counters().nearest_iterations_max));
+    line.emit(g_log, hal::LogLevel::kInfo);
+  }
+  {
+    hal::LogLine<240> line;
+    line.str("vc-step float vs double: max|dtau| ")
+        .fixed(1e6 * max_diff, 1)
+        .str(" uN m, max ratio to the bound ")
+        .fixed(max_ratio, 4)
+        .str(", psi* max ")
+        .fixed(psi_max, 3)
+        .str(", switch cycles ")
+        .u64(static_cast<std::uint64_t>(switches))
+        .str(", violations ")
+        .u64(static_cast<std::uint64_t>(violations))
+        .str(ok ? ": PASS" : ": FAIL");
+    line.emit(g_log, hal::LogLevel::kInfo);
+  }
+  int failures = ok ? 0 : 1;
+
+  // Folding, both phases (Section VI-B parameters).
   lwr4::Model fold_model = lwr4::make_lwr4_model();
   fold_model.tool.p =
       math::Vec3(tp::kFoldingToolOffset[0], tp::kFoldingToolOffset[1], tp::kFoldingToolOffset[2]);
-  const JointVector q_cut = from_deg(tp::kCuttingQ0Deg);
   const JointVector q_fold = from_deg(tp::kFoldingQ0Deg);
-
-  static const tp::CuttingArcTask cut;
-  static tp::FoldingTask fold;
-  static control::VirtualConstraintController gac(cut_model, control::VirtualConstraintParams{});
-  gac.set_task(&cut, tp::TaskParams::Zero());
-  tp::TaskParams s0 = tp::TaskParams::Zero();
-  tp::TaskParams rate = tp::TaskParams::Zero();
-  s0(0) = 0.005;
-  rate(0) = 0.055;
-  measure("GAC step, cutting arc (LM)", gac, cut_model, cut, q_cut, s0, rate, 300);
-
-  control::VirtualConstraintParams wp;
-  wp.wall_damping_gain = 1.0;
-  static control::VirtualConstraintController gac_wall(cut_model, wp);
-  gac_wall.set_task(&cut, tp::TaskParams::Zero());
-  measure("GAC step with sampled-wall damping, cutting arc (LM)", gac_wall, cut_model, cut, q_cut,
-          s0, rate, 300);
-
   control::VirtualConstraintParams fp;
   fp.r_m = 0.005;
   fp.theta_m = 3.0 * kDeg;
   fp.alpha = 0.025;
-  static control::VirtualConstraintController gac_fold(fold_model, fp);
-  gac_fold.set_task(&fold.active(), tp::TaskParams::Zero());
+  static tp::FoldingTask fold_d;
+  static tp::FoldingTaskT<float> fold_f;
+  static control::VirtualConstraintController fold_law_d(fold_model, fp);
+  static control::VirtualConstraintControllerT<float> fold_law_f(fold_model, fp);
+  fold_law_d.set_task(&fold_d.active(), tp::TaskParams::Zero());
+  fold_law_f.set_task(&fold_f.active(), tp::TaskParamsT<float>::Zero());
+  tp::TaskParams s0;
+  tp::TaskParams rate;
   s0 << 0.02, 0.0, 0.0, 0.0, 0.0, 0.0;
   rate << 0.05, 0.03, 0.2, 0.0, 0.0, 0.0;
-  measure("GAC step, folding phase 1 (closed form)", gac_fold, fold_model, fold.active(), q_fold,
-          s0, rate, 300);
-  lwr4::Data d;
+  failures += cost_only("GAC folding phase 1 (closed form)", fold_law_d, fold_law_f, fold_model,
+                        fold_d.active(), q_fold, s0, rate, 200);
   lwr4::forward_kinematics(fold_model, d, q_fold);
-  const tp::TaskParams s_switch = fold.switch_to_rotation(lwr4::tool_pose(d));  // before active()
-  gac_fold.set_task(&fold.active(), s_switch);
+  const math::Pose x_switch = lwr4::tool_pose(d);
+  // switch_to_rotation() before active(): the phase-2 task is then the active one.
+  const tp::TaskParams s_sw_d = fold_d.switch_to_rotation(x_switch);
+  const tp::TaskParamsT<float> s_sw_f = fold_f.switch_to_rotation(x_switch.cast<float>());
+  fold_law_d.set_task(&fold_d.active(), s_sw_d);
+  fold_law_f.set_task(&fold_f.active(), s_sw_f);
   s0.setZero();
   rate.setZero();
   rate(0) = 0.25;
-  measure("GAC step, folding phase 2 (LM)", gac_fold, fold_model, fold.active(), q_fold, s0, rate,
-          300);
+  failures += cost_only("GAC folding phase 2 (LM)", fold_law_d, fold_law_f, fold_model,
+                        fold_d.active(), q_fold, s0, rate, 200);
 
-  static control::DissipativeConstraintController dc(cut_model,
-                                                     control::DissipativeConstraintParams{});
-  dc.set_task(&cut, tp::TaskParams::Zero());
+  // DC baseline on the cutting arc.
+  static control::DissipativeConstraintController dc_d(model,
+                                                       control::DissipativeConstraintParams{});
+  static control::DissipativeConstraintControllerT<float> dc_f(
+      model, control::DissipativeConstraintParams{});
+  dc_d.set_task(&task_d, tp::TaskParams::Zero());
+  dc_f.set_task(&task_f, tp::TaskParamsT<float>::Zero());
+  s0.setZero();
   s0(0) = 0.005;
   rate(0) = 0.055;
-  measure("DC step, cutting arc (LM)", dc, cut_model, cut, q_cut, s0, rate, 300);
+  failures += cost_only("DC cutting", dc_d, dc_f, model, task_d, from_deg(tp::kCuttingQ0Deg), s0,
+                        rate, 200);
 
-  static control::GravityCompensationController gc(fold_model,
-                                                   control::GravityCompensationParams{});
-  measure("GC step (no task)", gc, fold_model, fold.active(), q_fold, s0, rate, 100);
-
-  // The LM search alone, run to exactly N iterations (tolerances off).
-  const tp::DeviationMetric metric(0.005, 3.0 * kDeg);
-  const tp::Task& arc = fold.active();
-  tp::TaskPoint scratch;
-  for (const int n : {1, 30, 120}) {
-    tp::NearestPoseSettings set;
-    set.max_iterations = n;
-    set.gradient_tolerance = -1.0;
-    set.step_tolerance = -1.0;
-    set.decrease_tolerance = -1.0;
-    set.rejected_step_tolerance = -1.0;
-    set.initial_damping = 1e3;
-    tp::TaskParams s = tp::TaskParams::Zero();
-    s(0) = 0.01;
-    math::Pose x = arc.pose(s);
-    x.p.z() += 0.002;
-    const std::uint32_t a = now();
-    const tp::NearestPoseResult r = tp::nearest_pose_lm(
-        arc, metric, x, tp::TaskParams::Zero(), tp::uniform_window(arc, 0.025), set, scratch);
-    const std::uint32_t b = now();
-    hal::LogLine<128> line;
-    line.str("LM search, folding phase 2, ")
-        .u64(static_cast<std::uint64_t>(r.iterations))
-        .str(" iterations: ")
-        .u64(static_cast<std::uint64_t>(elapsed(a, b)) * kInstructionsPerTick)
-        .str(" instructions");
-    line.emit(g_log, hal::LogLevel::kInfo);
-  }
-  return 0;
+  hal::LogLine<64> line;
+  line.str("vc-step: ").u64(static_cast<std::uint64_t>(failures)).str(" failures");
+  line.emit(g_log, hal::LogLevel::kInfo);
+  return failures;
 }
