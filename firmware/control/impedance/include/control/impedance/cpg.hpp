@@ -39,6 +39,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <span>
 #include <type_traits>
 
@@ -119,9 +120,21 @@ struct CpgState {
       x += dt * xd;
     } else {
       e += dt * xd;
+      // Converged: once e and x' are below 2^20 times the smallest normal number (1.2e-32 in
+      // float) they are set to 0. Left alone they decay into the subnormal range, where the
+      // steps dt x' and dt g x' round to 0 and the pair stays there for good: every later
+      // operation on them is subnormal (on the x86 host that alone made the float step 1.8
+      // times slower from 7 s on).
+      if (std::fabs(e) < kSnap && std::fabs(xd) < kSnap) {
+        e = S(0);
+        xd = S(0);
+      }
       x = target + e;
     }
   }
+
+ private:
+  static constexpr S kSnap = std::numeric_limits<S>::min() * S(1048576);
 };
 
 template <typename S>
