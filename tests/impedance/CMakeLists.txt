@@ -9,7 +9,7 @@ mc_add_gtest(NAME impedance_core_test
 # Separate binary: it replaces the global allocation functions to count heap use.
 mc_add_gtest(NAME impedance_alloc_test
   SOURCES alloc_test.cpp
-  LIBS fw_impedance
+  LIBS fw_impedance mc_test_alloc_hooks mc_test_common
   LABELS unit impedance)
 
 # One control step of each law (Google Benchmark; figures only, never fails on a slow machine).
