@@ -8,11 +8,5 @@ add_test(NAME bench.simbus_latency
 set_tests_properties(bench.simbus_latency PROPERTIES LABELS bench TIMEOUT 300)
 
 # Protocol layer costs per cycle (Google Benchmark; JSON next to the binary).
-find_package(benchmark REQUIRED)
-add_executable(bench_protocol bench_protocol.cpp)
-target_link_libraries(bench_protocol PRIVATE fw_protocol benchmark::benchmark mc_warnings)
-add_test(NAME bench.protocol
-  COMMAND bench_protocol --benchmark_min_time=0.05 --benchmark_repetitions=5
-          --benchmark_report_aggregates_only=true
-          --benchmark_out=${CMAKE_CURRENT_BINARY_DIR}/bench_protocol.json --benchmark_out_format=json)
-set_tests_properties(bench.protocol PROPERTIES LABELS bench TIMEOUT 300)
+mc_add_benchmark(NAME bench_protocol SOURCES bench_protocol.cpp
+  LIBS fw_protocol)

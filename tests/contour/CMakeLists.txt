@@ -25,13 +25,5 @@ mc_add_gtest(NAME contour_alloc_test
 
 
 # One update() of each law (Google Benchmark; figures only, never fails on a slow machine).
-find_package(benchmark REQUIRED)
-add_executable(bench_contour bench_contour.cpp)
-target_link_libraries(bench_contour PRIVATE fw_contour_control mc_test_common benchmark::benchmark
-                      mc_warnings)
-add_test(NAME bench.contour
-  COMMAND bench_contour --benchmark_min_time=0.05 --benchmark_repetitions=5
-          --benchmark_report_aggregates_only=true
-          --benchmark_out=${CMAKE_CURRENT_BINARY_DIR}/bench_contour.json
-          --benchmark_out_format=json)
-set_tests_properties(bench.contour PROPERTIES LABELS bench TIMEOUT 300)
+mc_add_benchmark(NAME bench_contour SOURCES bench_contour.cpp
+  LIBS fw_contour_control mc_test_common)

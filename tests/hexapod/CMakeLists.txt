@@ -39,16 +39,8 @@ mc_add_gtest(NAME hexapod_alloc_test
   LABELS unit hexapod)
 
 # One 2 kHz P-SM step including the trajectory generation (Google Benchmark; figures only).
-find_package(benchmark REQUIRED)
-add_executable(bench_hexapod bench_hexapod.cpp)
-target_link_libraries(bench_hexapod PRIVATE fw_hexapod_control mc_test_common benchmark::benchmark
-                      mc_warnings)
-add_test(NAME bench.hexapod
-  COMMAND bench_hexapod --benchmark_min_time=0.05 --benchmark_repetitions=5
-          --benchmark_report_aggregates_only=true
-          --benchmark_out=${CMAKE_CURRENT_BINARY_DIR}/bench_hexapod.json
-          --benchmark_out_format=json)
-set_tests_properties(bench.hexapod PROPERTIES LABELS bench TIMEOUT 300)
+mc_add_benchmark(NAME bench_hexapod SOURCES bench_hexapod.cpp
+  LIBS fw_hexapod_control mc_test_common)
 
 # The identification of p_hat against the plant's inverse dynamics (identification.hpp): prints
 # the identified vector and checks the firmware's committed default against it.

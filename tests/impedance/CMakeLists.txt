@@ -13,15 +13,8 @@ mc_add_gtest(NAME impedance_alloc_test
   LABELS unit impedance)
 
 # One control step of each law (Google Benchmark; figures only, never fails on a slow machine).
-find_package(benchmark REQUIRED)
-add_executable(bench_impedance bench_impedance.cpp)
-target_link_libraries(bench_impedance PRIVATE fw_impedance benchmark::benchmark mc_warnings)
-add_test(NAME bench.impedance
-  COMMAND bench_impedance --benchmark_min_time=0.05 --benchmark_repetitions=5
-          --benchmark_report_aggregates_only=true
-          --benchmark_out=${CMAKE_CURRENT_BINARY_DIR}/bench_impedance.json
-          --benchmark_out_format=json)
-set_tests_properties(bench.impedance PROPERTIES LABELS bench TIMEOUT 300)
+mc_add_benchmark(NAME bench_impedance SOURCES bench_impedance.cpp
+  LIBS fw_impedance)
 
 # The plant's surfaces against the firmware's task paths, and the force-sensor frame.
 mc_add_gtest(NAME impedance_contact_test

@@ -1,16 +1,5 @@
-# Bare-metal images run under qemu-system-arm (tools/mcu-run builds the cross preset on demand,
-# in build/<preset>, or in ${MC_MCU_BUILD_DIR_PREFIX}<m7|m4f|m3> when that is set).
-set(MC_MCU_BUILD_DIR_PREFIX "" CACHE STRING
-    "Build trees of the cross presets for the mcu tests: PREFIX + m7, m4f, m3 (empty: build/<preset>)")
-function(mc_mcu_run_command out preset image)
-  set(cmd ${PROJECT_SOURCE_DIR}/tools/mcu-run ${preset} ${image})
-  if(MC_MCU_BUILD_DIR_PREFIX)
-    string(REPLACE "cortex-" "" short ${preset})
-    list(APPEND cmd --build-dir ${MC_MCU_BUILD_DIR_PREFIX}${short})
-  endif()
-  set(${out} ${cmd} PARENT_SCOPE)
-endfunction()
-
+# Bare-metal images run under qemu-system-arm (mc_mcu_run_command, mc_add_mcu_test:
+# tests/CMakeLists.txt).
 foreach(preset cortex-m7 cortex-m4f)
   mc_mcu_run_command(cmd ${preset} mcu_selftest)
   add_test(NAME mcu.${preset}.selftest COMMAND ${cmd})
@@ -26,14 +15,10 @@ endforeach()
 # Golden vectors (firmware/apps/mcu_golden): every law on both FPU targets, and on the FPU-less
 # M3 (double in software, as on the M4F), replays the committed vectors and must agree with the
 # host within its tolerance (exit status 0, the report line says PASS).
-foreach(preset cortex-m7 cortex-m4f cortex-m3)
-  foreach(law contour_index tn_normal computed_torque joint_pd virtual_constraint hexapod_p_sm
-              hexapod_cf_ff impedance_es torque_impedance)
-    mc_mcu_run_command(cmd ${preset} mcu_golden_${law})
-    add_test(NAME mcu.${preset}.golden.${law} COMMAND ${cmd})
-    set_tests_properties(mcu.${preset}.golden.${law} PROPERTIES LABELS "mcu" SKIP_RETURN_CODE 77
-      TIMEOUT 600 PASS_REGULAR_EXPRESSION "golden [^\n]*: PASS.*exit status 0")
-  endforeach()
+foreach(law contour_index tn_normal computed_torque joint_pd virtual_constraint hexapod_p_sm
+            hexapod_cf_ff impedance_es torque_impedance)
+  mc_add_mcu_test(NAME golden.${law} IMAGE mcu_golden_${law}
+    PRESETS cortex-m7 cortex-m4f cortex-m3 PASS "golden [^\n]*: PASS")
 endforeach()
 
 # Golden vectors (firmware/apps/mcu_golden): the recorder, and target mcu-golden-update that
@@ -70,20 +55,10 @@ mc_add_gtest(NAME mcu_hexapod_observer_q_closed_loop_test
   LABELS mcu closedloop)
 target_compile_definitions(mcu_hexapod_observer_q_closed_loop_test PRIVATE
   MC_OBSERVER_Q_CLOSED_LOOP)
-foreach(preset cortex-m3 cortex-m7 cortex-m4f)
-  mc_mcu_run_command(cmd ${preset} mcu_fixed_hexapod_observer)
-  add_test(NAME mcu.${preset}.fixed_point.hexapod_observer COMMAND ${cmd})
-  set_tests_properties(mcu.${preset}.fixed_point.hexapod_observer PROPERTIES LABELS "mcu"
-    SKIP_RETURN_CODE 77 TIMEOUT 600
-    PASS_REGULAR_EXPRESSION "fixed-point hexapod-observer [^\n]*: PASS.*exit status 0")
-endforeach()
-foreach(preset cortex-m3 cortex-m7 cortex-m4f)
-  mc_mcu_run_command(cmd ${preset} mcu_fixed_tangential_pd)
-  add_test(NAME mcu.${preset}.fixed_point.tangential_pd COMMAND ${cmd})
-  set_tests_properties(mcu.${preset}.fixed_point.tangential_pd PROPERTIES LABELS "mcu"
-    SKIP_RETURN_CODE 77 TIMEOUT 600
-    PASS_REGULAR_EXPRESSION "fixed-point tangential-pd [^\n]*: PASS.*exit status 0")
-endforeach()
+mc_add_mcu_test(NAME fixed_point.hexapod_observer IMAGE mcu_fixed_hexapod_observer
+  PRESETS cortex-m3 cortex-m7 cortex-m4f PASS "fixed-point hexapod-observer [^\n]*: PASS")
+mc_add_mcu_test(NAME fixed_point.tangential_pd IMAGE mcu_fixed_tangential_pd
+  PRESETS cortex-m3 cortex-m7 cortex-m4f PASS "fixed-point tangential-pd [^\n]*: PASS")
 mc_mcu_run_command(cmd cortex-m3 mcu_selftest)
 add_test(NAME mcu.cortex-m3.selftest COMMAND ${cmd})
 set_tests_properties(mcu.cortex-m3.selftest PROPERTIES LABELS "mcu" SKIP_RETURN_CODE 77 TIMEOUT 600)

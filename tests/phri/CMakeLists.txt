@@ -20,7 +20,6 @@ mc_add_gtest(NAME phri_noalloc_tests
 # One control step including the nearest-pose search, and the LM problem against dlib's
 # box-constrained solver when dlib is installed (Google Benchmark; label bench; prints its
 # figures and never fails on a slow machine).
-find_package(benchmark REQUIRED)
 # The dlib comparison is opt-in (-DMC_BENCH_WITH_DLIB=ON with libdlib-dev installed): dlib's
 # headers need RTTI, and the benchmark then references type information of the firmware's
 # polymorphic task classes, which are built without RTTI.
@@ -28,8 +27,8 @@ option(MC_BENCH_WITH_DLIB "Compare the nearest-pose search with dlib's solver in
 if(MC_BENCH_WITH_DLIB)
   find_package(dlib REQUIRED)
 endif()
-add_executable(bench_phri bench_phri.cpp)
-target_link_libraries(bench_phri PRIVATE fw_virtual_constraint benchmark::benchmark mc_warnings)
+mc_add_benchmark(NAME bench_phri SOURCES bench_phri.cpp
+  LIBS fw_virtual_constraint MIN_TIME 0.1 TIMEOUT 600)
 if(dlib_FOUND)
   target_link_libraries(bench_phri PRIVATE dlib::dlib)
   # dlib's headers need exceptions and RTTI, which the firmware libraries' usage flags turn
@@ -43,11 +42,6 @@ if(dlib_FOUND)
   endif()
   target_compile_definitions(bench_phri PRIVATE MC_HAVE_DLIB=1)
 endif()
-add_test(NAME bench.phri
-  COMMAND bench_phri --benchmark_min_time=0.1 --benchmark_repetitions=5
-          --benchmark_report_aggregates_only=true
-          --benchmark_out=${CMAKE_CURRENT_BINARY_DIR}/bench_phri.json --benchmark_out_format=json)
-set_tests_properties(bench.phri PROPERTIES LABELS bench TIMEOUT 600)
 
 # The seed 004 HIL set-up's parts: the F/T frame and its bus tap (firmware/apps/lwr), the
 # plant's KDL mechanics, hand and sphere (plant_sim/lwr_plant).

@@ -12,15 +12,8 @@ mc_add_gtest(NAME runtime_noalloc_tests
   LABELS unit runtime)
 
 # Costs of the cycle's parts (label bench: prints figures, never fails on a slow machine).
-find_package(benchmark REQUIRED)
-add_executable(bench_runtime bench_runtime.cpp)
-target_link_libraries(bench_runtime PRIVATE fw_runtime fw_control hal_linux benchmark::benchmark
-                      mc_warnings)
-add_test(NAME bench.runtime
-  COMMAND bench_runtime --benchmark_min_time=0.05 --benchmark_repetitions=3
-          --benchmark_report_aggregates_only=true
-          --benchmark_out=${CMAKE_CURRENT_BINARY_DIR}/bench_runtime.json --benchmark_out_format=json)
-set_tests_properties(bench.runtime PROPERTIES LABELS bench TIMEOUT 300)
+mc_add_benchmark(NAME bench_runtime SOURCES bench_runtime.cpp
+  LIBS fw_runtime fw_control hal_linux REPETITIONS 3)
 
 # The Linux entry's options with the arm2 image (check-params, record, stats, realtime priority).
 add_test(NAME runtime.firmware_cli

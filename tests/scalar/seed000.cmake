@@ -5,23 +5,11 @@ mc_add_gtest(NAME scalar_side_by_side_test
   LIBS fw_contour_control fw_control mc_test_alloc_hooks mc_test_common
   LABELS unit control)
 
-find_package(benchmark REQUIRED)
-add_executable(bench_scalar bench_scalar.cpp)
-target_link_libraries(bench_scalar PRIVATE fw_contour_control fw_control mc_test_common
-                      benchmark::benchmark mc_warnings)
-add_test(NAME bench.scalar
-  COMMAND bench_scalar --benchmark_min_time=0.05 --benchmark_repetitions=5
-          --benchmark_report_aggregates_only=true
-          --benchmark_out=${CMAKE_CURRENT_BINARY_DIR}/bench_scalar.json
-          --benchmark_out_format=json)
-set_tests_properties(bench.scalar PROPERTIES LABELS bench TIMEOUT 300)
+mc_add_benchmark(NAME bench_scalar SOURCES bench_scalar.cpp
+  LIBS fw_contour_control fw_control mc_test_common)
 
 # The cost of each law's update() in double and in float on the Cortex-M targets
 # (firmware/control/contour/mcu/scalar_step_cost.cpp under qemu-system-arm; tools/mcu-run builds
 # the cross tree on demand, skips with 77 where the toolchain or qemu is missing).
-foreach(preset cortex-m7 cortex-m4f)
-  add_test(NAME mcu.${preset}.scalar_step_cost
-    COMMAND ${PROJECT_SOURCE_DIR}/tools/mcu-run ${preset} contour_scalar_step_cost)
-  set_tests_properties(mcu.${preset}.scalar_step_cost PROPERTIES LABELS "mcu" SKIP_RETURN_CODE 77
-    TIMEOUT 600 PASS_REGULAR_EXPRESSION "scalar-step: 0 failures.*exit status 0")
-endforeach()
+mc_add_mcu_test(NAME scalar_step_cost IMAGE contour_scalar_step_cost PRESETS cortex-m7 cortex-m4f
+  PASS "scalar-step: 0 failures")

@@ -9,9 +9,5 @@ mc_add_gtest(NAME scalar_hexapod_test
 
 # P-SM and CF-FF's update() in double and in float on the Cortex-M targets, the float efforts
 # checked against double (firmware/control/hexapod/mcu/hexapod_step_cost.cpp under qemu-system-arm).
-foreach(preset cortex-m7 cortex-m4f)
-  add_test(NAME mcu.${preset}.hexapod_scalar_step_cost
-    COMMAND ${PROJECT_SOURCE_DIR}/tools/mcu-run ${preset} hexapod_scalar_step_cost)
-  set_tests_properties(mcu.${preset}.hexapod_scalar_step_cost PROPERTIES LABELS "mcu"
-    SKIP_RETURN_CODE 77 TIMEOUT 600 PASS_REGULAR_EXPRESSION "hexapod-step: 0 failures.*exit status 0")
-endforeach()
+mc_add_mcu_test(NAME hexapod_scalar_step_cost IMAGE hexapod_scalar_step_cost PRESETS cortex-m7 cortex-m4f
+  PASS "hexapod-step: 0 failures")

@@ -24,9 +24,5 @@ mc_add_gtest(NAME scalar_vc_test
 # vc_scalar_test.cpp (firmware/control/virtual_constraint/mcu/phri_step_cost.cpp under
 # qemu-system-arm; tools/mcu-run builds the cross tree on demand, skips with 77 where the
 # toolchain or qemu is missing).
-foreach(preset cortex-m7 cortex-m4f)
-  add_test(NAME mcu.${preset}.vc_step_cost
-    COMMAND ${PROJECT_SOURCE_DIR}/tools/mcu-run ${preset} phri_step_cost)
-  set_tests_properties(mcu.${preset}.vc_step_cost PROPERTIES LABELS "mcu" SKIP_RETURN_CODE 77
-    TIMEOUT 600 PASS_REGULAR_EXPRESSION "vc-step: 0 failures.*exit status 0")
-endforeach()
+mc_add_mcu_test(NAME vc_step_cost IMAGE phri_step_cost PRESETS cortex-m7 cortex-m4f
+  PASS "vc-step: 0 failures")
