@@ -9,7 +9,7 @@ mc_add_benchmark(NAME bench_scalar SOURCES bench_scalar.cpp
   LIBS fw_contour_control fw_control mc_test_common)
 
 # The cost of each law's update() in double and in float on the Cortex-M targets
-# (firmware/control/contour/mcu/scalar_step_cost.cpp under qemu-system-arm; tools/mcu-run builds
+# (firmware/apps/mcu_scalar/contour_step_cost.cpp under qemu-system-arm; tools/mcu-run builds
 # the cross tree on demand, skips with 77 where the toolchain or qemu is missing).
-mc_add_mcu_test(NAME scalar_step_cost IMAGE contour_scalar_step_cost PRESETS cortex-m7 cortex-m4f
+mc_add_mcu_test(NAME scalar.contour IMAGE mcu_scalar_contour PRESETS cortex-m7 cortex-m4f
   PASS "scalar-step: 0 failures")

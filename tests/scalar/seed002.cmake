@@ -12,6 +12,6 @@ mc_add_benchmark(NAME bench_scalar_impedance SOURCES impedance_bench_scalar.cpp
   LIBS fw_impedance)
 
 # The three laws' step in double and in float on the Cortex-M targets, the float efforts checked
-# against double (firmware/control/impedance/mcu/impedance_step_cost.cpp under qemu-system-arm).
-mc_add_mcu_test(NAME impedance_step_cost IMAGE impedance_step_cost PRESETS cortex-m7 cortex-m4f
+# against double (firmware/apps/mcu_scalar/impedance_step_cost.cpp under qemu-system-arm).
+mc_add_mcu_test(NAME scalar.impedance IMAGE mcu_scalar_impedance PRESETS cortex-m7 cortex-m4f
   PASS "impedance-step: 0 failures")

@@ -8,6 +8,6 @@ mc_add_gtest(NAME scalar_hexapod_test
   LABELS control closedloop)
 
 # P-SM and CF-FF's update() in double and in float on the Cortex-M targets, the float efforts
-# checked against double (firmware/control/hexapod/mcu/hexapod_step_cost.cpp under qemu-system-arm).
-mc_add_mcu_test(NAME hexapod_scalar_step_cost IMAGE hexapod_scalar_step_cost PRESETS cortex-m7 cortex-m4f
+# checked against double (firmware/apps/mcu_scalar/hexapod_step_cost.cpp under qemu-system-arm).
+mc_add_mcu_test(NAME scalar.hexapod IMAGE mcu_scalar_hexapod PRESETS cortex-m7 cortex-m4f
   PASS "hexapod-step: 0 failures")

@@ -21,8 +21,8 @@ mc_add_gtest(NAME scalar_vc_test
 
 # The virtual-constraint step (GAC, cutting task) in double and in float on the Cortex-M targets,
 # the float torques checked against the double ones on the same inputs within the bound of
-# vc_scalar_test.cpp (firmware/control/virtual_constraint/mcu/phri_step_cost.cpp under
+# vc_scalar_test.cpp (firmware/apps/mcu_scalar/vc_step_cost.cpp under
 # qemu-system-arm; tools/mcu-run builds the cross tree on demand, skips with 77 where the
 # toolchain or qemu is missing).
-mc_add_mcu_test(NAME vc_step_cost IMAGE phri_step_cost PRESETS cortex-m7 cortex-m4f
+mc_add_mcu_test(NAME scalar.vc IMAGE mcu_scalar_vc PRESETS cortex-m7 cortex-m4f
   PASS "vc-step: 0 failures")

@@ -117,9 +117,7 @@ void run(const double* in, const double* out, std::size_t steps, hal_mcu::Instru
 }  // namespace
 
 extern "C" int mcu_main() {
-  hal_mcu::InstructionCounter::start();
-  const std::uint64_t cal = hal_mcu::InstructionCounter::calibrate();
-  if (cal < 40000U || cal > 40200U) return 3;
+  if (!hal_mcu::start_instruction_counter(g_log)) return 3;
   namespace v = mcu_golden::vectors;
   hal_mcu::InstructionProbe q_probe;
   hal_mcu::InstructionProbe d_probe;

@@ -42,9 +42,7 @@ __attribute__((noipa)) fc::TangentialPdResultQ pd_q(const fc::TangentialPdGainsQ
 }  // namespace
 
 extern "C" int mcu_main() {
-  hal_mcu::InstructionCounter::start();
-  const std::uint64_t cal = hal_mcu::InstructionCounter::calibrate();
-  if (cal < 40000U || cal > 40200U) return 3;
+  if (!hal_mcu::start_instruction_counter(g_log)) return 3;
 
   math::QStatus gst;
   fc::TangentialPdGainsQ g;

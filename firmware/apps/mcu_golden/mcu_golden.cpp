@@ -32,14 +32,7 @@ hal_mcu::SemihostingLogSink g_log;
 }  // namespace
 
 extern "C" int mcu_main() {
-  hal_mcu::InstructionCounter::start();
-  const std::uint64_t cal = hal_mcu::InstructionCounter::calibrate();
-  if (cal < 40000U || cal > 40200U) {
-    hal::LogLine<96> line;
-    line.str("instruction counter: 40000-instruction loop counted as ").u64(cal);
-    line.emit(g_log, hal::LogLevel::kError);
-    return 3;
-  }
+  if (!hal_mcu::start_instruction_counter(g_log)) return 3;
   static Case c;
   hal_mcu::InstructionProbe probe;
   const mcu_golden::ReplayStats s =

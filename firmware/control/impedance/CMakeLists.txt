@@ -6,14 +6,3 @@ file(GLOB FW_IMPEDANCE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src
 add_library(fw_impedance STATIC ${FW_IMPEDANCE_SOURCES})
 target_include_directories(fw_impedance PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fw_impedance PUBLIC fw_runtime Eigen3::Eigen mc_firmware_flags PRIVATE mc_warnings)
-
-# On the Cortex-M presets: a bare-metal image that counts the instructions of one step of
-# impedance-es, impedance-fixed and torque-impedance in double and in float on the golden
-# vectors' inputs and checks the float efforts against the double ones (run under
-# qemu-system-arm with -icount shift=0; see the source; tests/scalar/seed002.cmake runs it,
-# label mcu). The vectors and the golden cases' parameters are read from firmware/apps/mcu_golden.
-if(CMAKE_CROSSCOMPILING)
-  mc_add_mcu_image(NAME impedance_step_cost SOURCES mcu/impedance_step_cost.cpp LIBS fw_impedance)
-  target_include_directories(impedance_step_cost PRIVATE
-    ${PROJECT_SOURCE_DIR}/firmware/apps/mcu_golden ${PROJECT_SOURCE_DIR}/firmware/apps/mcu_golden/include)
-endif()

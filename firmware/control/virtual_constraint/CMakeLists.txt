@@ -4,9 +4,3 @@ add_library(fw_virtual_constraint STATIC src/virtual_constraint.cpp src/phri_bas
 target_include_directories(fw_virtual_constraint PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fw_virtual_constraint PUBLIC fw_phri_tasks fw_model_lwr4 fw_math
                       Eigen3::Eigen mc_firmware_flags PRIVATE mc_warnings)
-
-# On the Cortex-M presets: a bare-metal image that counts the instructions of one control step
-# and of the LM search (run under qemu-system-arm with -icount shift=0, see the source).
-if(CMAKE_CROSSCOMPILING)
-  mc_add_mcu_image(NAME phri_step_cost SOURCES mcu/phri_step_cost.cpp LIBS fw_virtual_constraint)
-endif()

@@ -11,6 +11,8 @@
 
 #include <cstdint>
 
+#include "hal/log.hpp"
+
 namespace hal_mcu {
 
 class InstructionCounter {
@@ -63,5 +65,19 @@ struct InstructionProbe {
   }
   [[nodiscard]] std::uint64_t mean() const { return count != 0U ? total / count : 0U; }
 };
+
+/// Every counting image starts with this: SysTick started and checked with calibrate() (the
+/// 40000-instruction loop must count 40000 to 40200: one tick plus the loop's own frame). Prints
+/// the count on log; false (an error line) when the counter does not count instructions, e.g.
+/// qemu run without -icount shift=0. The images then exit with status 3.
+inline bool start_instruction_counter(hal::LogSink& log) {
+  InstructionCounter::start();
+  const std::uint64_t cal = InstructionCounter::calibrate();
+  const bool ok = cal >= 40000U && cal <= 40200U;
+  hal::LogLine<96> line;
+  line.str("calibration: 40000-instruction loop = ").u64(cal).str(" counted instructions");
+  line.emit(log, ok ? hal::LogLevel::kInfo : hal::LogLevel::kError);
+  return ok;
+}
 
 }  // namespace hal_mcu

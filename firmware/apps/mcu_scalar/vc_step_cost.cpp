@@ -38,7 +38,6 @@ namespace {
 namespace tp = trajectory::phri;
 namespace lwr4 = models::lwr4;
 using control::JointVector;
-using hal_mcu::InstructionCounter;
 
 hal_mcu::SemihostingLogSink g_log;
 
@@ -129,14 +128,7 @@ JointVector torque_bound(const control::PhriCommand& c, const lwr4::Jacobian& ja
   return 2.0 * b;
 }
 
-struct Cost {
-  std::uint64_t total = 0;
-  std::uint64_t max = 0;
-  void add(std::uint64_t n) {
-    total += n;
-    if (n > max) max = n;
-  }
-};
+using Cost = hal_mcu::InstructionProbe;  // per step: total, max, mean()
 
 /// n steps of a double and a float controller along `task_d` (sigma(t) = s0 + rate t, the
 /// wobbling goal), the same inputs to both; reports their costs; returns 1 when a float torque
@@ -157,12 +149,12 @@ int cost_only(const char* what, Ctrl& cd, CtrlF& cf, const lwr4::Model& m, const
     q_prev = q;
     const lwr4::JointVectorT<float> qf = q.cast<float>();
     const lwr4::JointVectorT<float> qdf = qd.cast<float>();
-    std::uint32_t a = InstructionCounter::now();
+    cost_d.begin();
     const JointVector td = cd.step(q, qd).tau;
-    cost_d.add(InstructionCounter::instructions(a, InstructionCounter::now()));
-    a = InstructionCounter::now();
+    cost_d.end();
+    cost_f.begin();
     const JointVector tf = cf.step(qf, qdf).tau.template cast<double>();
-    cost_f.add(InstructionCounter::instructions(a, InstructionCounter::now()));
+    cost_f.end();
     finite = finite && tf.allFinite();
     if (tf != td) differs = true;
     max_diff = std::fmax(max_diff, (tf - td).cwiseAbs().maxCoeff());
@@ -172,11 +164,11 @@ int cost_only(const char* what, Ctrl& cd, CtrlF& cf, const lwr4::Model& m, const
   line.str("vc-step ")
       .str(what)
       .str(": double mean ")
-      .u64(cost_d.total / static_cast<std::uint64_t>(n))
+      .u64(cost_d.mean())
       .str(" max ")
       .u64(cost_d.max)
       .str(" instructions; float mean ")
-      .u64(cost_f.total / static_cast<std::uint64_t>(n))
+      .u64(cost_f.mean())
       .str(" max ")
       .u64(cost_f.max)
       .str("; LM iterations max ")
@@ -194,14 +186,7 @@ int cost_only(const char* what, Ctrl& cd, CtrlF& cf, const lwr4::Model& m, const
 }  // namespace
 
 extern "C" int mcu_main() {
-  InstructionCounter::start();
-  {
-    hal::LogLine<96> line;
-    line.str("calibration: 40000-instruction loop = ")
-        .u64(InstructionCounter::calibrate())
-        .str(" counted instructions");
-    line.emit(g_log, hal::LogLevel::kInfo);
-  }
+  if (!hal_mcu::start_instruction_counter(g_log)) return 3;
   lwr4::Model model = lwr4::make_lwr4_model();
   model.tool.p = math::Vec3(0.0, 0.0, tp::kCuttingToolLength);
   const control::VirtualConstraintParams params{};
@@ -235,12 +220,12 @@ extern "C" int mcu_main() {
     const lwr4::JointVectorT<float> qf = q.cast<float>();
     const lwr4::JointVectorT<float> qdf = qd.cast<float>();
 
-    std::uint32_t a = InstructionCounter::now();
+    cost_d.begin();
     const control::PhriCommand& cd = law_d.step(q, qd);
-    cost_d.add(InstructionCounter::instructions(a, InstructionCounter::now()));
-    a = InstructionCounter::now();
+    cost_d.end();
+    cost_f.begin();
     const control::PhriCommandT<float>& cf = law_f.step(qf, qdf);
-    cost_f.add(InstructionCounter::instructions(a, InstructionCounter::now()));
+    cost_f.end();
 
     const JointVector tf = cf.tau.cast<double>();
     finite = finite && tf.allFinite();
@@ -268,11 +253,11 @@ extern "C" int mcu_main() {
   {
     hal::LogLine<240> line;
     line.str("vc-step GAC cutting: double mean ")
-        .u64(cost_d.total / kSteps)
+        .u64(cost_d.mean())
         .str(" max ")
         .u64(cost_d.max)
         .str(" instructions; float mean ")
-        .u64(cost_f.total / kSteps)
+        .u64(cost_f.mean())
         .str(" max ")
         .u64(cost_f.max)
         .str("; LM iterations max ")

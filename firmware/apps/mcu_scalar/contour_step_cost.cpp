@@ -25,8 +25,6 @@
 
 namespace {
 
-using hal_mcu::InstructionCounter;
-
 hal_mcu::SemihostingLogSink g_log;
 
 constexpr int kSteps = 300;
@@ -62,16 +60,15 @@ void make_inputs() {
   }
 }
 
-/// update() over the inputs; the efforts into tau; returns (mean, max) instructions.
-void run(runtime::ControlLaw& law, double (*tau)[2], std::uint64_t& mean, std::uint64_t& max) {
+/// update() over the inputs; the efforts into tau; returns the instructions per step.
+hal_mcu::InstructionProbe run(runtime::ControlLaw& law, double (*tau)[2]) {
   double q[2];
   double qd[2];
   const double fb[2] = {0.0, 0.0};
   const bool fresh[2] = {true, true};
   double effort[2];
   double telemetry[runtime::kMaxTelemetry] = {};
-  std::uint64_t total = 0;
-  max = 0;
+  hal_mcu::InstructionProbe cost;
   for (int k = 0; k < kSteps; ++k) {
     q[0] = g_inputs.q[k][0];
     q[1] = g_inputs.q[k][1];
@@ -89,25 +86,19 @@ void run(runtime::ControlLaw& law, double (*tau)[2], std::uint64_t& mean, std::u
     effort[0] = effort[1] = 0.0;
     runtime::ControlOutput out{effort, std::span<double>(telemetry, law.telemetry_names().size())};
     if (k == 0) law.start(in);
-    const std::uint32_t a = InstructionCounter::now();
+    cost.begin();
     law.update(in, out);
-    const std::uint64_t n = InstructionCounter::instructions(a, InstructionCounter::now());
-    total += n;
-    if (n > max) max = n;
+    cost.end();
     tau[k][0] = effort[0];
     tau[k][1] = effort[1];
   }
-  mean = total / kSteps;
+  return cost;
 }
 
 int compare_and_report(const char* name, runtime::ControlLaw& law_d, runtime::ControlLaw& law_f,
                        double k_tau) {
-  std::uint64_t mean_d = 0;
-  std::uint64_t max_d = 0;
-  std::uint64_t mean_f = 0;
-  std::uint64_t max_f = 0;
-  run(law_d, g_tau_d, mean_d, max_d);
-  run(law_f, g_tau_f, mean_f, max_f);
+  const hal_mcu::InstructionProbe cd = run(law_d, g_tau_d);
+  const hal_mcu::InstructionProbe cf = run(law_f, g_tau_f);
   double diff = 0.0;
   double ref = 0.0;
   bool finite = true;
@@ -124,13 +115,13 @@ int compare_and_report(const char* name, runtime::ControlLaw& law_d, runtime::Co
   line.str("scalar-step ")
       .str(name)
       .str(": double mean ")
-      .u64(mean_d)
+      .u64(cd.mean())
       .str(" max ")
-      .u64(max_d)
+      .u64(cd.max)
       .str(" instructions; float mean ")
-      .u64(mean_f)
+      .u64(cf.mean())
       .str(" max ")
-      .u64(max_f)
+      .u64(cf.max)
       .str("; float vs double max|dtau| factor ")
       .fixed(factor, 1)
       .str(" u max|tau| (bound ")
@@ -156,14 +147,7 @@ trajectory::BlendedSinusoid track_reference() {
 }  // namespace
 
 extern "C" int mcu_main() {
-  InstructionCounter::start();
-  {
-    hal::LogLine<96> line;
-    line.str("calibration: 40000-instruction loop = ")
-        .u64(InstructionCounter::calibrate())
-        .str(" counted instructions");
-    line.emit(g_log, hal::LogLevel::kInfo);
-  }
+  if (!hal_mcu::start_instruction_counter(g_log)) return 3;
   make_inputs();
   const models::Arm2Model m = models::make_arm2_model(models::Arm2Params{});
   int failures = 0;

@@ -40,7 +40,6 @@ namespace {
 
 namespace hm = models::hexapod;
 namespace hc = control::hexapod;
-using hal_mcu::InstructionCounter;
 
 hal_mcu::SemihostingLogSink g_log;
 
@@ -85,10 +84,7 @@ double make_inputs(const hc::TaskSpec& spec, const hc::NominalModel& nom) {
   return q_max;
 }
 
-struct Cost {
-  std::uint64_t mean = 0;
-  std::uint64_t max = 0;
-};
+using Cost = hal_mcu::InstructionProbe;  // per step: total, max, mean()
 
 /// One law over the inputs. Double (law_d != nullptr): the efforts into g_f_d, the switch jump and
 /// the P-SM stiffness from its A_f. Float: the largest difference to g_f_d, the number of cycles
@@ -110,7 +106,6 @@ Cost run(hc::HexapodControllerT<S>& law, bool record, double bound, FloatStats* 
   const bool fresh[6] = {true, true, true, true, true, true};
   double effort[6];
   double telemetry[runtime::kMaxTelemetry] = {};
-  std::uint64_t total = 0;
   Cost c;
   const auto& g = law.gains();
   for (int k = 0; k < kSteps; ++k) {
@@ -127,11 +122,9 @@ Cost run(hc::HexapodControllerT<S>& law, bool record, double bound, FloatStats* 
     for (double& e : effort) e = 0.0;
     runtime::ControlOutput out{effort, std::span<double>(telemetry, law.telemetry_names().size())};
     if (k == 0) law.start(in);
-    const std::uint32_t a = InstructionCounter::now();
+    c.begin();
     law.update(in, out);
-    const std::uint64_t n = InstructionCounter::instructions(a, InstructionCounter::now());
-    total += n;
-    if (n > c.max) c.max = n;
+    c.end();
     if (record) {
       const auto& af = law.desired().af;
       double jump = 0.0;
@@ -168,7 +161,6 @@ Cost run(hc::HexapodControllerT<S>& law, bool record, double bound, FloatStats* 
       }
     }
   }
-  c.mean = total / kSteps;
   return c;
 }
 
@@ -225,11 +217,11 @@ int compare_and_report(const char* name, Pair& p) {
   line.str("hexapod-step ")
       .str(name)
       .str(": double mean ")
-      .u64(cd.mean)
+      .u64(cd.mean())
       .str(" max ")
       .u64(cd.max)
       .str(" instructions; float mean ")
-      .u64(cf.mean)
+      .u64(cf.mean())
       .str(" max ")
       .u64(cf.max)
       .str("; float vs double max|dF| ")
@@ -251,14 +243,7 @@ int compare_and_report(const char* name, Pair& p) {
 }  // namespace
 
 extern "C" int mcu_main() {
-  InstructionCounter::start();
-  {
-    hal::LogLine<96> line;
-    line.str("calibration: 40000-instruction loop = ")
-        .u64(InstructionCounter::calibrate())
-        .str(" counted instructions");
-    line.emit(g_log, hal::LogLevel::kInfo);
-  }
+  if (!hal_mcu::start_instruction_counter(g_log)) return 3;
   int failures = 0;
   {
     static Pair p(hc::Law::kPSm, 0, hc::TaskKind::kCircle);

@@ -71,40 +71,36 @@ ci::Vec2<S> vec(const double* v) {
 }
 
 /// One law of scalar S over the inputs, the law alone (step(); update() adds the boundary's
-/// conversions and the telemetry copy): the efforts into tau, (mean, max) instructions.
+/// conversions and the telemetry copy): the efforts into tau; returns the instructions per step.
 template <class Law>
-void run(Law& law, const Vectors& v, double (*tau)[2], std::uint64_t& mean, std::uint64_t& max) {
+hal_mcu::InstructionProbe run(Law& law, const Vectors& v, double (*tau)[2]) {
   using S = typename Law::Scalar;
-  std::uint64_t total = 0;
-  max = 0;
+  hal_mcu::InstructionProbe cost;
   for (std::size_t k = 0; k < kSteps; ++k) {
     const double* in_k = v.in + k * v.inputs;
     const ci::Vec2<S> q = vec<S>(in_k);
     const ci::Vec2<S> qd = vec<S>(in_k + 2);
     ci::Vec2<S> tau_k;
-    std::uint64_t n = 0;
     if constexpr (std::is_same_v<Law, ci::TorqueImpedanceControllerT<S>>) {
       g_sensor.fx = in_k[4];
       g_sensor.fy = in_k[5];
       if (k == 0) law.reset(q);
-      const std::uint32_t a = InstructionCounter::now();
+      cost.begin();
       tau_k = law.step(q, qd, kPeriodS);
-      n = InstructionCounter::instructions(a, InstructionCounter::now());
+      cost.end();
     } else {
       // the observer's torque of the last period: the recorded run's previous command
       const ci::Vec2<S> applied =
           k == 0 ? ci::Vec2<S>(ci::Vec2<S>::Zero()) : vec<S>(v.out + 2 * (k - 1));
       if (k == 0) law.reset(q, qd);
-      const std::uint32_t a = InstructionCounter::now();
+      cost.begin();
       tau_k = law.step(q, qd, kPeriodS, k == 0 ? nullptr : &applied);
-      n = InstructionCounter::instructions(a, InstructionCounter::now());
+      cost.end();
     }
-    total += n;
-    if (n > max) max = n;
     tau[k][0] = static_cast<double>(tau_k[0]);
     tau[k][1] = static_cast<double>(tau_k[1]);
   }
-  mean = total / kSteps;
+  return cost;
 }
 
 /// Counts both types, checks float against double (and double against the recording when
@@ -112,12 +108,8 @@ void run(Law& law, const Vectors& v, double (*tau)[2], std::uint64_t& mean, std:
 template <class LawD, class LawF>
 int compare_and_report(const char* name, LawD& law_d, LawF& law_f, const Vectors& v, double bound,
                        double golden_abs, double golden_rel) {
-  std::uint64_t mean_d = 0;
-  std::uint64_t max_d = 0;
-  std::uint64_t mean_f = 0;
-  std::uint64_t max_f = 0;
-  run(law_d, v, g_tau_d, mean_d, max_d);
-  run(law_f, v, g_tau_f, mean_f, max_f);
+  const hal_mcu::InstructionProbe cd = run(law_d, v, g_tau_d);
+  const hal_mcu::InstructionProbe cf = run(law_f, v, g_tau_f);
   double diff = 0.0;
   double ref = 0.0;
   double golden = 0.0;
@@ -139,13 +131,13 @@ int compare_and_report(const char* name, LawD& law_d, LawF& law_f, const Vectors
   line.str("impedance-step ")
       .str(name)
       .str(": double mean ")
-      .u64(mean_d)
+      .u64(cd.mean())
       .str(" max ")
-      .u64(max_d)
+      .u64(cd.max)
       .str(" instructions; float mean ")
-      .u64(mean_f)
+      .u64(cf.mean())
       .str(" max ")
-      .u64(max_f)
+      .u64(cf.max)
       .str("; float vs double max|dtau| ");
   hal_mcu::sci(line, diff).str(" N m of bound ");
   line.fixed(bound, 3).str(" (max|tau| ").fixed(ref, 1).str("); double vs recorded ");
@@ -158,14 +150,7 @@ int compare_and_report(const char* name, LawD& law_d, LawF& law_f, const Vectors
 }  // namespace
 
 extern "C" int mcu_main() {
-  InstructionCounter::start();
-  const std::uint64_t cal = InstructionCounter::calibrate();
-  {
-    hal::LogLine<96> line;
-    line.str("calibration: 40000-instruction loop = ").u64(cal).str(" counted instructions");
-    line.emit(g_log, hal::LogLevel::kInfo);
-  }
-  if (cal < 40000U || cal > 40200U) return 3;
+  if (!hal_mcu::start_instruction_counter(g_log)) return 3;
   const ci::ImpedanceParams p = mcu_golden::impedance_params();
   const Vectors es_in{es_vec::kInput, es_vec::kInputs, es_vec::kOutput};
   const Vectors tb_in{tb_vec::kInput, tb_vec::kInputs, tb_vec::kOutput};
