@@ -6,7 +6,7 @@
 # precision. The impedance image replays the golden vectors' inputs (firmware/apps/mcu_golden).
 if(CMAKE_CROSSCOMPILING)
   mc_add_mcu_image(NAME mcu_scalar_contour SOURCES contour_step_cost.cpp
-                   LIBS fw_contour_control fw_control)
+                   LIBS fw_contour_control fw_control mcu_golden_cases)
   mc_add_mcu_image(NAME mcu_scalar_impedance SOURCES impedance_step_cost.cpp
                    LIBS fw_impedance mcu_golden_cases)
   mc_add_mcu_image(NAME mcu_scalar_hexapod SOURCES hexapod_step_cost.cpp LIBS fw_hexapod_control)

@@ -18,6 +18,7 @@
 #include "hal_mcu/entry.hpp"
 #include "hal_mcu/instruction_counter.hpp"
 #include "hal_mcu/semihosting.hpp"
+#include "mcu_golden/golden_cases.hpp"
 #include "models/arm2_model.hpp"
 #include "trajectory/blended_sinusoid.hpp"
 #include "trajectory/contour/arm2_kinematics.hpp"
@@ -112,16 +113,8 @@ int compare_and_report(const char* name, runtime::ControlLaw& law_d, runtime::Co
   const double factor = diff / (kU * ref);
   const bool ok = finite && factor <= k_tau && diff > kU * ref;
   hal::LogLine<200> line;
-  line.str("scalar-step ")
-      .str(name)
-      .str(": double mean ")
-      .u64(cd.mean())
-      .str(" max ")
-      .u64(cd.max)
-      .str(" instructions; float mean ")
-      .u64(cf.mean())
-      .str(" max ")
-      .u64(cf.max)
+  line.str("scalar-step ").str(name).str(": ");
+  hal_mcu::append_double_float_cost(line, cd, cf)
       .str("; float vs double max|dtau| factor ")
       .fixed(factor, 1)
       .str(" u max|tau| (bound ")
@@ -130,18 +123,6 @@ int compare_and_report(const char* name, runtime::ControlLaw& law_d, runtime::Co
       .str(ok ? "PASS" : "FAIL");
   line.emit(g_log, hal::LogLevel::kInfo);
   return ok ? 0 : 1;
-}
-
-trajectory::BlendedSinusoid track_reference() {
-  trajectory::BlendedSinusoidSpec s;
-  s.joints = 2;
-  s.center[0] = -1.2;
-  s.center[1] = 0.6;
-  s.amplitude[0] = 0.3;
-  s.amplitude[1] = 0.4;
-  s.frequency_hz = 0.5;
-  s.blend_s = 1.0;
-  return trajectory::BlendedSinusoid(s);
 }
 
 }  // namespace
@@ -168,10 +149,12 @@ extern "C" int mcu_main() {
   }
   {
     // the joint PD on the same inputs (its own reference: a larger error, a larger effort)
-    static control::JointPdGravityControllerT<double> d(m, control::JointPdGravityGains{},
-                                                        track_reference());
-    static control::JointPdGravityControllerT<float> f(m, control::JointPdGravityGains{},
-                                                       track_reference());
+    static control::JointPdGravityControllerT<double> d(
+        m, control::JointPdGravityGains{},
+        trajectory::BlendedSinusoid(mcu_golden::arm2_track_reference()));
+    static control::JointPdGravityControllerT<float> f(
+        m, control::JointPdGravityGains{},
+        trajectory::BlendedSinusoid(mcu_golden::arm2_track_reference()));
     failures += compare_and_report("joint-pd", d, f, 460.0);
   }
   hal::LogLine<64> line;

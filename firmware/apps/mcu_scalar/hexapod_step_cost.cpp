@@ -214,16 +214,8 @@ int compare_and_report(const char* name, Pair& p) {
   const bool ok = (q_max <= kQMax && fs.finite && fs.differs &&
                    fs.switch_cycles <= kMaxSwitchCycles && fs.worst_switch_ratio <= 1.0);
   hal::LogLine<320> line;
-  line.str("hexapod-step ")
-      .str(name)
-      .str(": double mean ")
-      .u64(cd.mean())
-      .str(" max ")
-      .u64(cd.max)
-      .str(" instructions; float mean ")
-      .u64(cf.mean())
-      .str(" max ")
-      .u64(cf.max)
+  line.str("hexapod-step ").str(name).str(": ");
+  hal_mcu::append_double_float_cost(line, cd, cf)
       .str("; float vs double max|dF| ")
       .fixed(fs.max_diff, 4)
       .str(" N (bound ")

@@ -128,17 +128,8 @@ int compare_and_report(const char* name, LawD& law_d, LawF& law_f, const Vectors
   }
   const bool ok = finite && diff <= bound && diff > kU * ref && golden_ok;
   hal::LogLine<320> line;
-  line.str("impedance-step ")
-      .str(name)
-      .str(": double mean ")
-      .u64(cd.mean())
-      .str(" max ")
-      .u64(cd.max)
-      .str(" instructions; float mean ")
-      .u64(cf.mean())
-      .str(" max ")
-      .u64(cf.max)
-      .str("; float vs double max|dtau| ");
+  line.str("impedance-step ").str(name).str(": ");
+  hal_mcu::append_double_float_cost(line, cd, cf).str("; float vs double max|dtau| ");
   hal_mcu::sci(line, diff).str(" N m of bound ");
   line.fixed(bound, 3).str(" (max|tau| ").fixed(ref, 1).str("); double vs recorded ");
   hal_mcu::sci(line, golden).str(golden_abs > 0.0 ? "" : " (not checked)");

@@ -161,16 +161,8 @@ int cost_only(const char* what, Ctrl& cd, CtrlF& cf, const lwr4::Model& m, const
   }
   const bool ok = finite && differs;
   hal::LogLine<240> line;
-  line.str("vc-step ")
-      .str(what)
-      .str(": double mean ")
-      .u64(cost_d.mean())
-      .str(" max ")
-      .u64(cost_d.max)
-      .str(" instructions; float mean ")
-      .u64(cost_f.mean())
-      .str(" max ")
-      .u64(cost_f.max)
+  line.str("vc-step ").str(what).str(": ");
+  hal_mcu::append_double_float_cost(line, cost_d, cost_f)
       .str("; LM iterations max ")
       .u64(static_cast<std::uint64_t>(cd.counters().nearest_iterations_max))
       .str(" / ")
@@ -252,14 +244,8 @@ extern "C" int mcu_main() {
   const bool ok = finite && differs && violations == 0 && switches <= kSteps / 20;
   {
     hal::LogLine<240> line;
-    line.str("vc-step GAC cutting: double mean ")
-        .u64(cost_d.mean())
-        .str(" max ")
-        .u64(cost_d.max)
-        .str(" instructions; float mean ")
-        .u64(cost_f.mean())
-        .str(" max ")
-        .u64(cost_f.max)
+    line.str("vc-step GAC cutting: ");
+    hal_mcu::append_double_float_cost(line, cost_d, cost_f)
         .str("; LM iterations max ")
         .u64(static_cast<std::uint64_t>(law_d.counters().nearest_iterations_max))
         .str(" / ")

@@ -80,4 +80,13 @@ inline bool start_instruction_counter(hal::LogSink& log) {
   return ok;
 }
 
+/// The cost of one step in double and in float (the float-beside-double images):
+/// "double mean M max X instructions; float mean M max X" appended to a hal::LogLine.
+template <class Line>
+Line& append_double_float_cost(Line& line, const InstructionProbe& d, const InstructionProbe& f) {
+  line.str("double mean ").u64(d.mean()).str(" max ").u64(d.max);
+  line.str(" instructions; float mean ").u64(f.mean()).str(" max ").u64(f.max);
+  return line;
+}
+
 }  // namespace hal_mcu
