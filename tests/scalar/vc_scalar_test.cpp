@@ -33,7 +33,8 @@
 //     rounding through dg/dq (<= 17.5 kg 9.81 m/s^2 1.305 m per rad), and
 //     (536u + 7u |J_i|) |u_T| + |J_i| |du_T|.
 // Asserted with an allowance of 2 for second-order terms, in every cycle away from a switch of
-// the law: |tau_f,i - tau_d,i| <= 2 B_i. Switches: the psi guard (psi* >= 0.999, and psi* > 0.99
+// the law: |tau_f,i - tau_d,i| <= 2 B_i (mcu_scalar/vc_float_bound.hpp evaluates it, for this test
+// and for the mcu_scalar_vc image). Switches: the psi guard (psi* >= 0.999, and psi* > 0.99
 // near it), the wrench limits, sigma* on a bound of the task's box (where the two searches may
 // stop on different sides of the active set). Such cycles are counted and must be under 5 % of
 // the run: here the first 9 (sigma* = 0, the arc's start, until the hand's goal has drawn the
@@ -63,6 +64,7 @@
 
 #include "alloc_hooks.hpp"
 #include "control/virtual_constraint.hpp"
+#include "mcu_scalar/vc_float_bound.hpp"
 #include "models/lwr4.hpp"
 #include "trajectory/phri_tasks.hpp"
 
@@ -71,14 +73,10 @@ namespace {
 namespace lwr4 = models::lwr4;
 namespace tp = trajectory::phri;
 
-constexpr double kU = 0x1p-24;
 constexpr double kPeriod = 1e-3;
 constexpr int kSteps = 2000;
-constexpr double kAllowance = 2.0;
 constexpr double kClosedLoopPosition = 5e-6;  // [m]
 constexpr double kClosedLoopPsi = 2e-3;
-constexpr double kMassTotal = 17.5;  // [kg], the link masses of make_lwr4_model()
-constexpr double kReach = 1.305;     // [m], sum of the d_i with the cutting tool
 
 using VcFloat = control::VirtualConstraintControllerT<float>;
 static_assert(std::is_same_v<control::VirtualConstraintController,
@@ -153,52 +151,6 @@ struct Plant {
   }
 };
 
-/// The per-joint bound of the top of the file for one cycle of the double run.
-lwr4::JointVector torque_bound(const control::PhriCommand& c, const lwr4::Jacobian& jac,
-                               const lwr4::JointVector& q, const lwr4::JointVector& qd,
-                               const control::VirtualConstraintParams& p) {
-  const tp::DeviationMetric metric(p.r_m, p.theta_m);
-  double jq = 0.0;  // sum_i |Jv_i| |q_i|
-  double sq = 0.0;  // sum_i |q_i|
-  double jqd = 0.0;
-  double sqd = 0.0;
-  for (int i = 0; i < 7; ++i) {
-    jq += jac.col(i).head<3>().norm() * std::fabs(q(i));
-    sq += std::fabs(q(i));
-    jqd += jac.col(i).norm() * std::fabs(qd(i));
-    sqd += std::fabs(qd(i));
-  }
-  const double dx = (203.0 + 91.0 + 4.0) * kU + jq * kU;
-  const double dth = (144.0 + 452.0 + 16.0) * kU + sq * kU;
-  // e* and g = M6 e* of the double run, by hand.
-  math::Vec6 e;
-  e.head<3>() = c.x.p - c.x_desired.p;
-  const math::Quat qe = math::quat_multiply(c.x.q, math::quat_conjugate(c.x_desired.q));
-  e.tail<3>() = qe.tail<3>();
-  math::Vec6 g;
-  g.head<3>() = (2.0 / metric.m_p()) * e.head<3>();
-  g.tail<3>() = (1.0 / (2.0 * metric.m_o())) * e.tail<3>();
-  const double psi = std::min(std::max(c.psi, 0.0), p.psi_guard);
-  const double t = std::log(1.0 / (1.0 - psi));
-  const double jt = 1.0 / (1.0 - psi);
-  const double k_gg = p.k * jt * jt * (1.0 + t) * g.squaredNorm();
-  const double k_diag = p.k * t * jt * std::max(2.0 / metric.m_p(), 1.0 / (4.0 * metric.m_o()));
-  const double r_norm = p.k * t * jt * g.norm();
-  const double dpsi = 8.0 * kU / metric.m_o() + 3.0 * kU * psi;
-  const double d_r = (k_gg + k_diag) * std::hypot(dx, dth) +
-                     p.k * jt * jt * (1.0 + t) * g.norm() * dpsi + 8.0 * kU * r_norm;
-  const double d_damp = p.d.maxCoeff() * (536.0 * kU * sqd + 8.0 * kU * jqd);
-  const double du = d_r + d_damp;
-  const double u_norm = c.u_task.norm();
-  lwr4::JointVector b;
-  for (int i = 0; i < 7; ++i) {
-    const double ji = jac.col(i).norm();
-    b(i) = 9.3e4 * kU + kMassTotal * 9.81 * kReach * sq * kU +
-           (536.0 * kU + 7.0 * kU * ji) * u_norm + ji * du;
-  }
-  return kAllowance * b;
-}
-
 bool near_switch(const control::PhriCommand& c, const tp::Task& task,
                  const control::VirtualConstraintParams& p) {
   const bool flagged =
@@ -255,7 +207,7 @@ Summary run_double_with_shadow() {
       if (s.first_switch < 0) s.first_switch = k;
       s.last_switch = k;
     } else {
-      const lwr4::JointVector b = torque_bound(cd, jac, q, qd, params);
+      const lwr4::JointVector b = mcu_scalar::vc_float_torque_bound(cd, jac, q, qd, params);
       s.max_ratio = std::max(s.max_ratio, diff.cwiseQuotient(b).maxCoeff());
       s.max_bound = std::max(s.max_bound, b.maxCoeff());
       for (int i = 0; i < 7; ++i) {

@@ -11,13 +11,13 @@
 // least squares (not timed), rates by difference; both laws see the same q, qdot (the float law
 // rounded to float at its input). Check, every cycle away from a switch of the law (the psi guard,
 // the wrench limits, sigma* on the task's bound; counted): every joint's float torque within the
-// per-cycle bound derived in tests/scalar/vc_scalar_test.cpp (the same formula, evaluated on the
-// double law's command), and the float torques differ from the double ones (the float path is
-// float). Then the cost alone, double and float on the same inputs (their torques finite and
-// different), of the folding task's two phases with the folding parameters (phase 1: the closed
-// form of the plane and great circle; phase 2: the LM search on the arc about the contact line)
-// and of the DC baseline on the cutting arc. Links without a heap (hal/mcu wraps malloc). Exit
-// status: the number of failed checks.
+// per-cycle bound derived in tests/scalar/vc_scalar_test.cpp (mcu_scalar/vc_float_bound.hpp,
+// shared with that test, evaluated on the double law's command), and the float torques differ from
+// the double ones (the float path is float). Then the cost alone, double and float on the same
+// inputs (their torques finite and different), of the folding task's two phases with the folding
+// parameters (phase 1: the closed form of the plane and great circle; phase 2: the LM search on the
+// arc about the contact line) and of the DC baseline on the cutting arc. Links without a heap
+// (hal/mcu wraps malloc). Exit status: the number of failed checks.
 #include <Eigen/Cholesky>
 #include <array>
 #include <cmath>
@@ -29,6 +29,7 @@
 #include "hal_mcu/entry.hpp"
 #include "hal_mcu/instruction_counter.hpp"
 #include "hal_mcu/semihosting.hpp"
+#include "mcu_scalar/vc_float_bound.hpp"
 #include "models/lwr4.hpp"
 #include "trajectory/nearest_pose.hpp"
 #include "trajectory/phri_tasks.hpp"
@@ -82,50 +83,6 @@ JointVector reach(const lwr4::Model& m, JointVector q, const math::Pose& goal) {
     q += jac.transpose() * a.ldlt().solve(e);
   }
   return q;
-}
-
-/// The per-joint bound of tests/scalar/vc_scalar_test.cpp (derivation there) for one cycle of
-/// the double law: its command, the Jacobian at q, the inputs.
-JointVector torque_bound(const control::PhriCommand& c, const lwr4::Jacobian& jac,
-                         const JointVector& q, const JointVector& qd,
-                         const control::VirtualConstraintParams& p) {
-  const tp::DeviationMetric metric(p.r_m, p.theta_m);
-  double jq = 0.0;
-  double sq = 0.0;
-  double jqd = 0.0;
-  double sqd = 0.0;
-  for (int i = 0; i < 7; ++i) {
-    jq += jac.col(i).head<3>().norm() * std::fabs(q(i));
-    sq += std::fabs(q(i));
-    jqd += jac.col(i).norm() * std::fabs(qd(i));
-    sqd += std::fabs(qd(i));
-  }
-  const double dx = (203.0 + 91.0 + 4.0) * kU + jq * kU;
-  const double dth = (144.0 + 452.0 + 16.0) * kU + sq * kU;
-  math::Vec6 e;
-  e.head<3>() = c.x.p - c.x_desired.p;
-  e.tail<3>() = math::quat_multiply(c.x.q, math::quat_conjugate(c.x_desired.q)).tail<3>();
-  math::Vec6 g;
-  g.head<3>() = (2.0 / metric.m_p()) * e.head<3>();
-  g.tail<3>() = (1.0 / (2.0 * metric.m_o())) * e.tail<3>();
-  const double psi = std::fmin(std::fmax(c.psi, 0.0), p.psi_guard);
-  const double t = std::log(1.0 / (1.0 - psi));
-  const double jt = 1.0 / (1.0 - psi);
-  const double k_gg = p.k * jt * jt * (1.0 + t) * g.squaredNorm();
-  const double k_diag = p.k * t * jt * std::fmax(2.0 / metric.m_p(), 1.0 / (4.0 * metric.m_o()));
-  const double r_norm = p.k * t * jt * g.norm();
-  const double dpsi = 8.0 * kU / metric.m_o() + 3.0 * kU * psi;
-  const double d_r = (k_gg + k_diag) * std::hypot(dx, dth) +
-                     p.k * jt * jt * (1.0 + t) * g.norm() * dpsi + 8.0 * kU * r_norm;
-  const double du = d_r + p.d.maxCoeff() * (536.0 * kU * sqd + 8.0 * kU * jqd);
-  const double u_norm = c.u_task.norm();
-  JointVector b;
-  for (int i = 0; i < 7; ++i) {
-    const double ji = jac.col(i).norm();
-    b(i) = 9.3e4 * kU + 17.5 * 9.81 * 1.305 * sq * kU + (536.0 * kU + 7.0 * kU * ji) * u_norm +
-           ji * du;
-  }
-  return 2.0 * b;
 }
 
 using Cost = hal_mcu::InstructionProbe;  // per step: total, max, mean()
@@ -235,7 +192,7 @@ extern "C" int mcu_main() {
     }
     lwr4::forward_kinematics(model, d, q);
     lwr4::tool_jacobian(d, jac);
-    const JointVector b = torque_bound(cd, jac, q, qd, params);
+    const JointVector b = mcu_scalar::vc_float_torque_bound(cd, jac, q, qd, params);
     max_ratio = std::fmax(max_ratio, diff.cwiseQuotient(b).maxCoeff());
     for (int i = 0; i < 7; ++i) {
       if (!(diff(i) <= b(i))) ++violations;
