@@ -41,6 +41,7 @@
 #include "../contour/true_arm.hpp"
 #include "../hexapod/sim_hexapod.hpp"
 #include "../impedance/sim_arm.hpp"
+#include "../phri/sim_lwr_hand.hpp"
 #include "mcu_golden/golden_cases.hpp"
 
 namespace {
@@ -151,21 +152,6 @@ Recording record_tangential_pd(std::size_t steps) {
 }
 
 namespace lwr4 = models::lwr4;
-namespace tp = trajectory::phri;
-
-/// The hand's goal: the task's pose at sigma(t), off by a few millimetres and about a degree.
-math::Pose hand_goal(const tp::Task& task, double t) {
-  tp::TaskParams s = tp::TaskParams::Zero();
-  s(0) = 0.005 + 0.055 * t;
-  math::Pose x = task.pose(s);
-  x.p +=
-      math::Vec3(0.003 * std::sin(5.3 * t), 0.004 * std::sin(3.1 * t), 0.003 * std::cos(4.0 * t));
-  x.q = math::quat_multiply(
-      math::quat_exp(math::Vec3(0.02 * std::sin(2.3 * t), 0.015 * std::cos(1.7 * t),
-                                0.01 * std::sin(4.1 * t))),
-      x.q);
-  return x;
-}
 
 Recording record_virtual_constraint(std::size_t steps) {
   Recording r;
@@ -175,46 +161,20 @@ Recording record_virtual_constraint(std::size_t steps) {
   r.inputs = mcu_golden::VirtualConstraintCase::kInputs;
   r.outputs = mcu_golden::VirtualConstraintCase::kOutputs;
   mcu_golden::VirtualConstraintCase c;
-  const lwr4::Model model = mcu_golden::lwr4_cutting_model();
-  lwr4::Data d;
-  lwr4::Jacobian jac;
-  lwr4::JointMatrix m;
-  lwr4::JointVector q = mcu_golden::lwr4_cutting_q0();
-  lwr4::JointVector qd = lwr4::JointVector::Zero();
-  constexpr int kSub = 10;
-  const double h = mcu_golden::kPeriodS / kSub;
+  phrisim::SimLwrHand arm;  // the cutting model from the start pose, at rest
   for (std::size_t k = 0; k < steps; ++k) {
     double in[14];
     double out[7];
     for (int i = 0; i < 7; ++i) {
-      in[i] = q(i);
-      in[7 + i] = qd(i);
+      in[i] = arm.q(i);
+      in[7 + i] = arm.qd(i);
     }
     c.step(k, in, out);
     r.in.insert(r.in.end(), in, in + 14);
     r.out.insert(r.out.end(), out, out + 7);
     lwr4::JointVector tau;
     for (int i = 0; i < 7; ++i) tau(i) = out[i];
-    for (int sub = 0; sub < kSub; ++sub) {
-      const double t = static_cast<double>(k) * mcu_golden::kPeriodS + sub * h;
-      lwr4::forward_kinematics(model, d, q);
-      lwr4::tool_jacobian(d, jac);
-      const math::Pose x = lwr4::tool_pose(d);
-      const math::Pose goal = hand_goal(c.task, t);
-      const math::Vec6 v = jac * qd;
-      math::Vec6 f;
-      f.head<3>() = 400.0 * (goal.p - x.p) - 30.0 * v.head<3>();
-      f.tail<3>() = 3.0 * math::quat_log(math::quat_align(
-                              math::quat_multiply(goal.q, math::quat_conjugate(x.q)),
-                              math::quat_identity())) -
-                    0.3 * v.tail<3>();
-      const lwr4::JointVector hand = jac.transpose() * f;
-      const lwr4::JointVector g = lwr4::gravity_torque(model, d, q);
-      lwr4::mass_matrix(model, d, q, m);
-      const lwr4::JointVector qdd = m.ldlt().solve(tau + hand - g - 2.0 * qd);
-      qd += h * qdd;
-      q += h * qd;
-    }
+    arm.advance(c.task, static_cast<double>(k) * mcu_golden::kPeriodS, mcu_golden::kPeriodS, tau);
   }
   const control::PhriCounters& n = c.law.counters();
   std::printf("virtual constraint: psi* max %.3f, guard steps %u, LM iterations max %d\n",

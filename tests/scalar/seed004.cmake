@@ -16,7 +16,7 @@ mc_add_gtest(NAME scalar_lwr4_test
 # tree, 2 min under ASan in Debug: two 2 s closed-loop runs of the arm at 10 kHz).
 mc_add_gtest(NAME scalar_vc_test
   SOURCES vc_scalar_test.cpp
-  LIBS fw_virtual_constraint mcu_scalar_bounds mc_test_alloc_hooks
+  LIBS fw_virtual_constraint mcu_scalar_bounds mcu_golden_cases mc_test_alloc_hooks
   LABELS control phri closedloop)
 
 # The virtual-constraint step (GAC, cutting task) in double and in float on the Cortex-M targets,

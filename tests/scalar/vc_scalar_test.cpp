@@ -62,6 +62,7 @@
 #include <cstdio>
 #include <type_traits>
 
+#include "../phri/sim_lwr_hand.hpp"
 #include "alloc_hooks.hpp"
 #include "control/virtual_constraint.hpp"
 #include "mcu_scalar/vc_float_bound.hpp"
@@ -87,69 +88,6 @@ static_assert(std::is_same_v<std::remove_cvref_t<decltype(std::declval<VcFloat&>
 static_assert(std::is_same_v<decltype(control::PhriCommandT<float>{}.psi), float>);
 static_assert(
     std::is_same_v<decltype(control::PhriCommandT<float>{}.tau), lwr4::JointVectorT<float>>);
-
-lwr4::Model cutting_model() {
-  lwr4::Model m = lwr4::make_lwr4_model();
-  m.tool.p = math::Vec3(0.0, 0.0, tp::kCuttingToolLength);
-  return m;
-}
-
-lwr4::JointVector cutting_q0() {
-  lwr4::JointVector q;
-  for (int i = 0; i < 7; ++i) {
-    q(i) = tp::kCuttingQ0Deg[static_cast<std::size_t>(i)] * math::kPi / 180.0;
-  }
-  return q;
-}
-
-/// The hand's goal: the task's pose at sigma(t), off by a few millimetres and about a degree.
-math::Pose hand_goal(const tp::Task& task, double t) {
-  tp::TaskParams s = tp::TaskParams::Zero();
-  s(0) = 0.005 + 0.055 * t;
-  math::Pose x = task.pose(s);
-  x.p +=
-      math::Vec3(0.003 * std::sin(5.3 * t), 0.004 * std::sin(3.1 * t), 0.003 * std::cos(4.0 * t));
-  x.q = math::quat_multiply(
-      math::quat_exp(math::Vec3(0.02 * std::sin(2.3 * t), 0.015 * std::cos(1.7 * t),
-                                0.01 * std::sin(4.1 * t))),
-      x.q);
-  return x;
-}
-
-/// The arm and the hand over one control period with the torque held (10 explicit substeps).
-struct Plant {
-  lwr4::Model model = cutting_model();
-  lwr4::JointVector q = cutting_q0();
-  lwr4::JointVector qd = lwr4::JointVector::Zero();
-  lwr4::Data d;
-  lwr4::Jacobian jac;
-  lwr4::JointMatrix m;
-
-  void advance(const tp::Task& task, double t0, const lwr4::JointVector& tau) {
-    constexpr int kSub = 10;
-    const double h = kPeriod / kSub;
-    for (int sub = 0; sub < kSub; ++sub) {
-      const double t = t0 + sub * h;
-      lwr4::forward_kinematics(model, d, q);
-      lwr4::tool_jacobian(d, jac);
-      const math::Pose x = lwr4::tool_pose(d);
-      const math::Pose goal = hand_goal(task, t);
-      const math::Vec6 v = jac * qd;
-      math::Vec6 f;
-      f.head<3>() = 400.0 * (goal.p - x.p) - 30.0 * v.head<3>();
-      f.tail<3>() = 3.0 * math::quat_log(math::quat_align(
-                              math::quat_multiply(goal.q, math::quat_conjugate(x.q)),
-                              math::quat_identity())) -
-                    0.3 * v.tail<3>();
-      const lwr4::JointVector hand = jac.transpose() * f;
-      const lwr4::JointVector g = lwr4::gravity_torque(model, d, q);
-      lwr4::mass_matrix(model, d, q, m);
-      const lwr4::JointVector qdd = m.ldlt().solve(tau + hand - g - 2.0 * qd);
-      qd += h * qdd;
-      q += h * qd;
-    }
-  }
-};
 
 bool near_switch(const control::PhriCommand& c, const tp::Task& task,
                  const control::VirtualConstraintParams& p) {
@@ -184,14 +122,14 @@ Summary run_double_with_shadow() {
   const control::VirtualConstraintParams params{};
   const tp::CuttingArcTask task_d;
   const tp::CuttingArcTaskT<float> task_f;
-  control::VirtualConstraintController law_d(cutting_model(), params);
-  VcFloat law_f(cutting_model(), params);
+  control::VirtualConstraintController law_d(mcu_golden::lwr4_cutting_model(), params);
+  VcFloat law_f(mcu_golden::lwr4_cutting_model(), params);
   law_d.set_task(&task_d, tp::TaskParams::Zero());
   law_f.set_task(&task_f, tp::TaskParamsT<float>::Zero());
-  Plant plant;
+  phrisim::SimLwrHand plant;
   lwr4::Data d;
   lwr4::Jacobian jac;
-  const lwr4::Model model = cutting_model();
+  const lwr4::Model model = mcu_golden::lwr4_cutting_model();
   for (int k = 0; k < kSteps; ++k) {
     const lwr4::JointVector q = plant.q;
     const lwr4::JointVector qd = plant.qd;
@@ -218,7 +156,7 @@ Summary run_double_with_shadow() {
     s.psi[static_cast<std::size_t>(k)] = cd.psi;
     s.psi_max = std::max(s.psi_max, cd.psi);
     s.pos_max = std::max(s.pos_max, cd.pos_error_m);
-    plant.advance(task_d, k * kPeriod, cd.tau);
+    plant.advance(task_d, k * kPeriod, kPeriod, cd.tau);
   }
   s.iter_max_d = law_d.counters().nearest_iterations_max;
   s.iter_max_f = law_f.counters().nearest_iterations_max;
@@ -232,9 +170,9 @@ Summary run_float() {
   const control::VirtualConstraintParams params{};
   const tp::CuttingArcTask task_d;  // the hand's goal
   const tp::CuttingArcTaskT<float> task_f;
-  VcFloat law_f(cutting_model(), params);
+  VcFloat law_f(mcu_golden::lwr4_cutting_model(), params);
   law_f.set_task(&task_f, tp::TaskParamsT<float>::Zero());
-  Plant plant;
+  phrisim::SimLwrHand plant;
   for (int k = 0; k < kSteps; ++k) {
     const control::PhriCommandT<float>& cf =
         law_f.step(plant.q.cast<float>(), plant.qd.cast<float>());
@@ -242,7 +180,7 @@ Summary run_float() {
     s.psi[static_cast<std::size_t>(k)] = static_cast<double>(cf.psi);
     s.psi_max = std::max(s.psi_max, static_cast<double>(cf.psi));
     s.pos_max = std::max(s.pos_max, static_cast<double>(cf.pos_error_m));
-    plant.advance(task_d, k * kPeriod, cf.tau.cast<double>());
+    plant.advance(task_d, k * kPeriod, kPeriod, cf.tau.cast<double>());
   }
   s.iter_max_f = law_f.counters().nearest_iterations_max;
   s.not_converged = law_f.counters().nearest_not_converged;
@@ -294,9 +232,9 @@ TEST(VcScalar, ClosedLoopTaskDeviationAgrees) {
 TEST(VcScalar, FloatLawAllocatesNothing) {
   const control::VirtualConstraintParams params{};
   const tp::CuttingArcTaskT<float> task_f;
-  VcFloat law_f(cutting_model(), params);
+  VcFloat law_f(mcu_golden::lwr4_cutting_model(), params);
   law_f.set_task(&task_f, tp::TaskParamsT<float>::Zero());
-  const lwr4::JointVectorT<float> q0 = cutting_q0().cast<float>();
+  const lwr4::JointVectorT<float> q0 = mcu_golden::lwr4_cutting_q0().cast<float>();
   lwr4::JointVectorT<float> qd = lwr4::JointVectorT<float>::Zero();
   float acc = 0.0F;
   const std::uint64_t n = mc_test::allocations_in([&] {
