@@ -52,3 +52,17 @@ if(TARGET fw_app_lwr AND TARGET plant_lwr_mechanics)
     LABELS unit phri plant
     TIMEOUT 120)
 endif()
+
+# The firmware's LWR4+ model against Orocos KDL on the same chain, built from the Model's own
+# numbers (lwr4_kdl_chain.hpp): agreement on a few configurations (lwr4_kdl_tests).
+find_package(orocos_kdl QUIET)
+if(orocos_kdl_FOUND)
+  mc_add_gtest(NAME lwr4_kdl_tests
+    SOURCES lwr4_kdl_test.cpp
+    LIBS fw_model_lwr4 ${orocos_kdl_LIBRARIES}
+    LABELS unit phri
+    TIMEOUT 120)
+  target_include_directories(lwr4_kdl_tests SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+  # KDL's headers build under the firmware libraries' usage flags (no exceptions, no RTTI,
+  # EIGEN_NO_MALLOC): its heap-allocated Eigen objects are allocated inside liborocos-kdl.
+endif()
