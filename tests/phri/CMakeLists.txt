@@ -54,7 +54,9 @@ if(TARGET fw_app_lwr AND TARGET plant_lwr_mechanics)
 endif()
 
 # The firmware's LWR4+ model against Orocos KDL on the same chain, built from the Model's own
-# numbers (lwr4_kdl_chain.hpp): agreement on a few configurations (lwr4_kdl_tests).
+# numbers (lwr4_kdl_chain.hpp): agreement on a few configurations (lwr4_kdl_tests), and the
+# agreement on 1000 configurations then the cost of each function and the ratio KDL / ours
+# (bench_lwr4_kdl).
 find_package(orocos_kdl QUIET)
 if(orocos_kdl_FOUND)
   mc_add_gtest(NAME lwr4_kdl_tests
@@ -62,7 +64,10 @@ if(orocos_kdl_FOUND)
     LIBS fw_model_lwr4 ${orocos_kdl_LIBRARIES}
     LABELS unit phri
     TIMEOUT 120)
+  mc_add_benchmark(NAME bench_lwr4_kdl SOURCES bench_lwr4_kdl.cpp
+    LIBS fw_model_lwr4 ${orocos_kdl_LIBRARIES})
   target_include_directories(lwr4_kdl_tests SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+  target_include_directories(bench_lwr4_kdl SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
   # KDL's headers build under the firmware libraries' usage flags (no exceptions, no RTTI,
   # EIGEN_NO_MALLOC): its heap-allocated Eigen objects are allocated inside liborocos-kdl.
 endif()
