@@ -42,6 +42,15 @@ TEST(BusUri, SimWithEveryOption) {
   EXPECT_TRUE(u.sim.receive_own);
 }
 
+TEST(BusUri, SimPerNodeWakeOptions) {
+  BusUri u;
+  std::string err;
+  ASSERT_TRUE(hal_linux::parse_bus_uri("sim:b,ring=16384,batch=256,spin=50", &u, &err)) << err;
+  EXPECT_EQ(u.sim.ring_slots, 16384U);
+  EXPECT_EQ(u.sim.wake_batch, 256U);
+  EXPECT_EQ(u.sim.receive_spin_ns, 50'000);
+}
+
 TEST(BusUri, Errors) {
   const std::pair<const char*, const char*> cases[] = {
       {"vcan0", "unknown bus 'vcan0'"},
@@ -55,6 +64,11 @@ TEST(BusUri, Errors) {
       {"sim:x,bitrate=1M", "takes a bit rate"},
       {"sim:x,clock=wall", "takes real or virtual"},
       {"sim:x,speed=3", "unknown option 'speed'"},
+      {"sim:x,ring=8", "takes a whole number from 16 to 65536"},
+      {"sim:x,batch=0", "takes a whole number from 1 to 32768"},
+      {"sim:x,spin=20000", "takes a whole number from 0 to 10000"},
+      {"sim:x,spin=-1", "takes a whole number"},
+      {"socketcan:vcan0,batch=4", "unknown option 'batch' for a socketcan bus"},
       {"socketcan:vcan0,timing=1", "unknown option 'timing' for a socketcan bus"},
   };
   for (const auto& [uri, part] : cases) {

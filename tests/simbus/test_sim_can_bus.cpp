@@ -70,6 +70,12 @@ TEST(SimCanBusOptions, RangesAreChecked) {
   o = options(name);
   o.receive_spin_ns = -1;
   cases.push_back({o, "receive_spin_ns"});
+  o = options(name);
+  o.wake_batch = 0;
+  cases.push_back({o, "wake_batch"});
+  o = options(name);
+  o.wake_batch = o.ring_slots / 2U + 1U;  // a batch the ring could never hold beside the next
+  cases.push_back({o, "wake_batch"});
   for (const Case& c : cases) {
     std::string err;
     EXPECT_EQ(SimCanBus::open(c.o, &err), nullptr) << c.word;

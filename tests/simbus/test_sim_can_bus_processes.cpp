@@ -406,10 +406,115 @@ TEST(SimCanBusProcesses, BlockedReceiverWakesWhenVirtualTimeAdvances) {
   ASSERT_EQ(a->send(frame(0x123, 8)), CanStatus::kOk);
   sleep_ms(50);  // give the child time to block (the test does not depend on it)
   EXPECT_EQ(a->next_delivery_ns(), 1'135'000);
-  ASSERT_TRUE(a->set_virtual_time_ns(1'100'000));  // wakes the child; not delivered yet
+  ASSERT_TRUE(a->set_virtual_time_ns(1'100'000));  // not delivered yet: the child sleeps on
   sleep_ms(20);
   ASSERT_TRUE(a->set_virtual_time_ns(1'135'000));
   EXPECT_EQ(simtest::wait_child(child), 0);
+}
+
+std::int64_t wall_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
+}
+
+TEST(SimCanBusProcesses, BatchedReceiverWakesOnlyForAWholeBatchAndReadsEveryFrame) {
+  struct Sync {
+    std::atomic<int> blocked{0};
+    std::atomic<int> returned{0};
+  };
+  simtest::Shared<Sync> sync;
+  ASSERT_TRUE(sync.ok());
+  const std::string name = simtest::unique_name("batch");
+  SimCanBusOptions o = options(name);
+  o.virtual_time = true;
+  auto a = open_bus(o);
+  ASSERT_NE(a, nullptr);
+  const pid_t child = simtest::spawn([&]() -> int {
+    SimCanBusOptions ob = o;
+    ob.wake_batch = 4;
+    auto b = open_bus(ob);
+    if (!b) return 10;
+    sync->blocked.store(1);
+    hal::CanFrame got;
+    // One wait long enough that only a wake-up can end it in time.
+    if (b->receive(got, 20'000'000'000LL) != CanStatus::kOk) return 11;
+    sync->returned.store(1);
+    if (got.id != 0x100U) return 12;
+    for (std::uint32_t id = 0x101; id <= 0x103; ++id) {
+      if (b->receive(got, 0) != CanStatus::kOk || got.id != id) return 13;
+    }
+    return b->receive(got, 0) == CanStatus::kWouldBlock ? 0 : 14;
+  });
+  ASSERT_GT(child, 0);
+  for (int i = 0; i < 10'000 && sync->blocked.load() == 0; ++i) sleep_ms(1);
+  ASSERT_EQ(sync->blocked.load(), 1);
+  sleep_ms(50);  // the child is asleep in receive()
+  for (std::uint32_t id = 0x100; id <= 0x102; ++id)
+    ASSERT_EQ(a->send(frame(id, 2)), CanStatus::kOk);
+  sleep_ms(200);
+  EXPECT_EQ(sync->returned.load(), 0) << "woken before its batch of 4 frames was complete";
+  const std::int64_t t0 = wall_ns();
+  ASSERT_EQ(a->send(frame(0x103, 2)), CanStatus::kOk);
+  EXPECT_EQ(simtest::wait_child(child), 0);
+  EXPECT_LT(wall_ns() - t0, 5'000'000'000LL) << "the fourth frame did not wake the receiver";
+}
+
+/// The lockstep time master waits with wait_activity(): a frame another node queues (timing
+/// model, virtual clock: it is not deliverable yet, so no receive would wake) ends the wait when
+/// the master asked for it, and a node leaving ends it too.
+TEST(SimCanBusProcesses, TimeMasterWakesWhenAnotherNodeQueuesAFrameOrLeaves) {
+  struct Sync {
+    std::atomic<int> go{0};
+  };
+  simtest::Shared<Sync> sync;
+  ASSERT_TRUE(sync.ok());
+  const std::string name = simtest::unique_name("master");
+  SimCanBusOptions o = options(name);
+  o.virtual_time = true;
+  o.timing_model = true;
+  auto master = open_bus(o);
+  ASSERT_NE(master, nullptr);
+  master->set_wake_on_submit(true);
+  const pid_t child = simtest::spawn([&]() -> int {
+    auto b = open_bus(o);
+    if (!b) return 10;
+    sync->go.store(1);
+    for (int i = 0; i < 10'000 && sync->go.load() != 2; ++i) sleep_ms(1);
+    sleep_ms(50);
+    if (b->send(frame(0x181, 8)) != CanStatus::kOk) return 11;
+    for (int i = 0; i < 10'000 && sync->go.load() != 3; ++i) sleep_ms(1);
+    sleep_ms(50);
+    return 0;  // leaves the bus
+  });
+  ASSERT_GT(child, 0);
+  for (int i = 0; i < 10'000 && sync->go.load() != 1; ++i) sleep_ms(1);
+  ASSERT_EQ(sync->go.load(), 1);
+
+  std::uint32_t token = master->activity_token();
+  ASSERT_EQ(master->next_delivery_ns(), INT64_MAX);
+  sync->go.store(2);
+  std::int64_t t0 = wall_ns();
+  master->wait_activity(token, 20'000'000'000LL);
+  EXPECT_LT(wall_ns() - t0, 10'000'000'000LL) << "the queued frame did not end the wait";
+  EXPECT_EQ(master->next_delivery_ns(), 135'000);  // 8 bytes, 11-bit id at 1 Mbit/s
+
+  token = master->activity_token();
+  sync->go.store(3);
+  t0 = wall_ns();
+  master->wait_activity(token, 20'000'000'000LL);
+  EXPECT_LT(wall_ns() - t0, 10'000'000'000LL) << "the departure did not end the wait";
+  EXPECT_EQ(simtest::wait_child(child), 0);
+
+  // Without the request a queued frame does not wake the master: the wait runs its time.
+  master->set_wake_on_submit(false);
+  auto other = open_bus(o);
+  ASSERT_NE(other, nullptr);
+  token = master->activity_token();
+  ASSERT_EQ(other->send(frame(0x182, 8)), CanStatus::kOk);
+  t0 = wall_ns();
+  master->wait_activity(token, 100'000'000);
+  EXPECT_GE(wall_ns() - t0, 100'000'000);
 }
 
 }  // namespace

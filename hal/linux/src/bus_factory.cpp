@@ -45,11 +45,26 @@ bool parse_rate(const std::string& key, const std::string& v, std::uint32_t* out
   return true;
 }
 
+bool parse_count(const std::string& key, const std::string& v, std::uint32_t lo, std::uint32_t hi,
+                 std::uint32_t* out, std::string* error) {
+  char* end = nullptr;
+  errno = 0;
+  const unsigned long long r = std::strtoull(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || errno != 0 || r < lo || r > hi || v[0] == '-') {
+    *error = "option '" + key + "' takes a whole number from " + std::to_string(lo) + " to " +
+             std::to_string(hi) + ", not '" + v + "'";
+    return false;
+  }
+  *out = static_cast<std::uint32_t>(r);
+  return true;
+}
+
 }  // namespace
 
 const char* bus_uri_help() {
   return "auto (default: vcan0 if usable, else the user-space bus), socketcan:IFACE[,own=0|1], "
-         "sim:NAME[,fd=0|1,timing=0|1,bitrate=N,dbitrate=N,clock=real|virtual,own=0|1]";
+         "sim:NAME[,fd=0|1,timing=0|1,bitrate=N,dbitrate=N,clock=real|virtual,own=0|1,ring=N,"
+         "batch=N,spin=US]";
 }
 
 bool parse_bus_uri(const std::string& uri, BusUri* out, std::string* error) {
@@ -107,6 +122,14 @@ bool parse_bus_uri(const std::string& uri, BusUri* out, std::string* error) {
       r.socketcan.bit_timing.data_bitrate = r.sim.data_bitrate;
     } else if (key == "timing" && r.kind == BusKind::kSim) {
       ok = parse_bool(key, val, &r.sim.timing_model, error);
+    } else if (key == "ring" && r.kind == BusKind::kSim) {
+      ok = parse_count(key, val, 16, 65536, &r.sim.ring_slots, error);
+    } else if (key == "batch" && r.kind == BusKind::kSim) {
+      ok = parse_count(key, val, 1, 32768, &r.sim.wake_batch, error);
+    } else if (key == "spin" && r.kind == BusKind::kSim) {
+      std::uint32_t us = 0;
+      ok = parse_count(key, val, 0, 10'000, &us, error);
+      r.sim.receive_spin_ns = static_cast<std::int64_t>(us) * 1000;
     } else if (key == "clock" && r.kind == BusKind::kSim) {
       if (val == "real") {
         r.sim.virtual_time = false;

@@ -28,7 +28,7 @@ namespace hal_linux {
 namespace {
 
 constexpr std::uint32_t kMagic = 0x4243434DU;  // "MCCB"
-constexpr std::uint32_t kLayoutVersion = 2;
+constexpr std::uint32_t kLayoutVersion = 3;
 constexpr std::int64_t kOpenWaitNs = 2'000'000'000;
 constexpr int kOpenAttempts = 64;
 constexpr std::int64_t kNoTime = INT64_MAX;
@@ -84,6 +84,12 @@ struct alignas(64) NodeEntry {
   std::uint8_t receive_own = 0;
   std::uint8_t tx_fifo = 0;
   std::uint16_t tx_depth = 0;
+  /// A producer wakes the node's blocked receive() only once this many frames are deliverable
+  /// in its ring (1: at every frame); the node's own wait bounds the latency otherwise.
+  std::uint32_t wake_batch = 1;
+  /// Woken whenever another node queues a frame (timing model) or leaves: the lockstep time
+  /// master waiting for the firmware (wait_activity()).
+  std::atomic<std::uint32_t> wake_on_submit{0};
   std::uint32_t filter_count = 0;
   ShmFilter filters[kSimMaxFilters] = {};
   // Transmit queue of the timing model: under the mutex.
@@ -192,15 +198,44 @@ long futex(std::atomic<std::uint32_t>* word, int op, std::uint32_t val, const ti
   return syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(word), op, val, ts, nullptr, 0);
 }
 
-void wake_node(NodeEntry& n) {
-  n.wake_word.fetch_add(1U, std::memory_order_seq_cst);
-  if (n.waiters.load(std::memory_order_seq_cst) != 0U) {
-    futex(&n.wake_word, FUTEX_WAKE, static_cast<std::uint32_t>(INT_MAX), nullptr);
-  }
+/// Whether a blocked receive() of node i has something to return at bus time `now`: at least
+/// wake_batch frames in its ring, the oldest of them delivered (its delivery time has come; on
+/// the real clock with the timing model the receiver times its own wait, so any frame counts).
+bool receive_due(SimBusShared* s, std::uint32_t i, std::int64_t now) {
+  NodeEntry& n = node_at(s, i);
+  const std::uint64_t tail = n.rx_tail.load(std::memory_order_acquire);
+  const std::uint64_t head = n.rx_head.load(std::memory_order_acquire);
+  if (head == tail || head - tail < n.wake_batch) return false;
+  if (s->timing_model == 0U || s->virtual_time == 0U) return true;
+  return ring_of(s, i)[tail & (s->ring_slots - 1U)].frame.timestamp_ns <= now;
 }
 
-void wake_nodes(SimBusShared* s, std::uint64_t mask) {
-  for_each_node(mask, [&](std::uint32_t i) { wake_node(node_at(s, i)); });
+/// Wake the nodes of `mask` that have something to receive now (receive_due) and every node of
+/// `force` (without a condition). Every node of either mask gets its futex word bumped, so a
+/// receiver between its last look and its sleep looks again; the system call is made only for
+/// a sleeper that has something to do, which keeps a lockstep cycle from waking every process
+/// at every virtual-time step.
+void wake_nodes(SimBusShared* s, std::uint64_t mask, std::uint64_t force = 0) {
+  const std::int64_t now = bus_now(s);
+  for_each_node(mask | force, [&](std::uint32_t i) {
+    NodeEntry& n = node_at(s, i);
+    n.wake_word.fetch_add(1U, std::memory_order_seq_cst);
+    if (n.waiters.load(std::memory_order_seq_cst) == 0U) return;
+    if ((force & (std::uint64_t{1} << i)) != 0U || receive_due(s, i, now)) {
+      futex(&n.wake_word, FUTEX_WAKE, static_cast<std::uint32_t>(INT_MAX), nullptr);
+    }
+  });
+}
+
+/// The nodes other than `self` that asked to be woken when a frame is queued or a node leaves.
+std::uint64_t submit_watchers(SimBusShared* s, std::uint32_t self) {
+  std::uint64_t m = 0;
+  for_each_node(live_mask(s), [&](std::uint32_t i) {
+    if (i != self && node_at(s, i).wake_on_submit.load(std::memory_order_relaxed) != 0U) {
+      m |= std::uint64_t{1} << i;
+    }
+  });
+  return m;
 }
 
 void cpu_relax() {
@@ -477,6 +512,8 @@ void register_node(SimBusShared* s, std::uint32_t i, const SimCanBusOptions& o, 
   n.receive_own = o.receive_own ? 1U : 0U;
   n.tx_fifo = o.tx_fifo ? 1U : 0U;
   n.tx_depth = static_cast<std::uint16_t>(o.tx_queue_depth);
+  n.wake_batch = o.wake_batch;
+  n.wake_on_submit.store(0, std::memory_order_relaxed);
   n.filter_count = 0;
   n.pending_count = 0;
   for (PendingFrame& p : n.pending) p.used = 0;
@@ -528,6 +565,10 @@ std::string validate(const SimCanBusOptions& o) {
   }
   if (o.receive_spin_ns < 0 || o.receive_spin_ns > 10'000'000) {
     return "receive_spin_ns " + std::to_string(o.receive_spin_ns) + " out of range (0..10000000)";
+  }
+  if (o.wake_batch < 1U || o.wake_batch > o.ring_slots / 2U) {
+    return "wake_batch " + std::to_string(o.wake_batch) + " out of range (1.." +
+           std::to_string(o.ring_slots / 2U) + ", half the ring)";
   }
   if (o.tx_queue_depth < 1U || o.tx_queue_depth > kSimMaxTxQueue) {
     return "tx_queue_depth " + std::to_string(o.tx_queue_depth) + " out of range (1.." +
@@ -778,10 +819,14 @@ void SimCanBus::release() {
   if (shm_ == nullptr) return;
   if (static_cast<int>(::getpid()) == owner_pid_) {
     std::uint64_t wake = 0;
+    std::uint64_t force = 0;
     if (lock_bus(shm_)) {
       arbitrate(shm_, bus_now(shm_), &wake);
       leave_node(shm_, node_);
       reclaim_dead_nodes(shm_, kSimMaxNodes, &wake);
+      // A departure is news to every node: the time master ends on it, a batched receiver
+      // (the bus logger) drains what it has.
+      force = live_mask(shm_);
       if (live_mask(shm_) == 0U) {
         shm_->retired = 1;
         shm_unlink(shm_path_);
@@ -789,7 +834,7 @@ void SimCanBus::release() {
       }
       unlock_bus(shm_);
     }
-    wake_nodes(shm_, wake);
+    wake_nodes(shm_, wake, force);
   }
   // In a forked child the node belongs to the parent: only drop the mapping.
   munmap(shm_, map_size_);
@@ -807,6 +852,7 @@ hal::CanStatus SimCanBus::send(const hal::CanFrame& frame) {
   }
   hal::CanStatus status = hal::CanStatus::kOk;
   std::uint64_t wake = 0;
+  std::uint64_t force = 0;
   const std::int64_t now = bus_now(shm_);
   if (shm_->timing_model == 0U) {
     commit_frame(shm_, frame, node_, now, &wake);
@@ -834,12 +880,13 @@ hal::CanStatus SimCanBus::send(const hal::CanFrame& frame) {
       arbitrate(shm_, now, &wake);
       // On the real clock, sleeping receivers must learn when the bus frees up next.
       if (shm_->virtual_time == 0U && shm_->pending_total.load(std::memory_order_relaxed) > 0U) {
-        wake = live_mask(shm_);
+        force = live_mask(shm_);
       }
+      force |= submit_watchers(shm_, node_);
     }
   }
   unlock_bus(shm_);
-  wake_nodes(shm_, wake);
+  wake_nodes(shm_, wake, force);
   return status;
 }
 
@@ -851,7 +898,8 @@ hal::CanStatus SimCanBus::receive(hal::CanFrame& out, std::int64_t timeout_ns) {
   const std::uint64_t ring_mask = shm_->ring_slots - 1U;
   const RingSlot* ring = ring_of(shm_, node_);
   const std::int64_t wall_deadline = timeout_ns > 0 ? monotonic_ns() + timeout_ns : 0;
-  bool spun = spin_ns_ == 0;
+  bool spun = !spin_worthwhile();
+  std::int64_t blocked_since = 0;  // when this call first found nothing to receive
 
   for (;;) {
     // Timing model: decide arbitrations that have become due (cheap check first).
@@ -875,18 +923,28 @@ hal::CanStatus SimCanBus::receive(hal::CanFrame& out, std::int64_t timeout_ns) {
         out = slot.frame;
         me.rx_tail.store(tail + 1U, std::memory_order_release);
         bump(me.counters.rx_frames);
+        if (blocked_since != 0) note_wait(monotonic_ns() - blocked_since);
         return hal::CanStatus::kOk;
       }
       next_event = delivery;  // on the bus, not delivered yet
     }
     if (timeout_ns == 0) return hal::CanStatus::kWouldBlock;
+    if (blocked_since == 0) blocked_since = monotonic_ns();
+    // Something to look at again: a new frame, or (virtual clock) the time reaching the oldest.
+    auto news = [&] {
+      if (me.rx_head.load(std::memory_order_acquire) != head) return true;
+      return virt && next_event != kNoTime && bus_now(shm_) >= next_event;
+    };
 
     // How long to sleep: the caller's wall-time limit, and on the real clock with the timing
     // model until the next thing on the bus can happen.
     std::int64_t wait_ns = -1;
     if (timeout_ns > 0) {
       wait_ns = wall_deadline - monotonic_ns();
-      if (wait_ns <= 0) return hal::CanStatus::kTimeout;
+      if (wait_ns <= 0) {
+        note_wait(monotonic_ns() - blocked_since);
+        return hal::CanStatus::kTimeout;
+      }
     }
     if (timing && !virt) {
       if (shm_->pending_total.load(std::memory_order_acquire) > 0U) {
@@ -908,7 +966,7 @@ hal::CanStatus SimCanBus::receive(hal::CanFrame& out, std::int64_t timeout_ns) {
       while (!changed && monotonic_ns() < spin_end) {
         for (int k = 0; k < 64 && !changed; ++k) {
           cpu_relax();
-          changed = me.rx_head.load(std::memory_order_acquire) != head;
+          changed = news();
         }
       }
       continue;  // look again, then sleep with the remaining time
@@ -916,7 +974,7 @@ hal::CanStatus SimCanBus::receive(hal::CanFrame& out, std::int64_t timeout_ns) {
 
     me.waiters.fetch_add(1U, std::memory_order_seq_cst);
     const std::uint32_t word = me.wake_word.load(std::memory_order_seq_cst);
-    if (me.rx_head.load(std::memory_order_acquire) == head) {
+    if (!news()) {
       timespec ts{};
       const timespec* tsp = nullptr;
       if (wait_ns >= 0) {
@@ -992,7 +1050,7 @@ bool SimCanBus::set_virtual_time_ns(std::int64_t t_ns) {
   shm_->virtual_now.store(t_ns, std::memory_order_release);
   std::uint64_t wake = 0;
   arbitrate(shm_, t_ns, &wake);
-  wake = live_mask(shm_);  // frames may have become visible in any ring
+  wake = live_mask(shm_);  // frames may have become deliverable in any ring
   unlock_bus(shm_);
   wake_nodes(shm_, wake);
   return true;
@@ -1008,6 +1066,54 @@ std::int64_t SimCanBus::next_delivery_ns() {
   unlock_bus(shm_);
   wake_nodes(shm_, wake);
   return next;
+}
+
+void SimCanBus::set_wake_on_submit(bool on) {
+  if (shm_ != nullptr) node_at(shm_, node_).wake_on_submit.store(on ? 1U : 0U);
+}
+
+std::uint32_t SimCanBus::activity_token() const {
+  if (shm_ == nullptr) return 0;
+  return node_at(shm_, node_).wake_word.load(std::memory_order_seq_cst);
+}
+
+void SimCanBus::wait_activity(std::uint32_t token, std::int64_t timeout_ns) {
+  if (shm_ == nullptr || timeout_ns <= 0) return;
+  NodeEntry& me = node_at(shm_, node_);
+  auto changed = [&] { return me.wake_word.load(std::memory_order_seq_cst) != token; };
+  if (changed()) return;
+  const std::int64_t start = monotonic_ns();
+  if (spin_worthwhile()) {
+    const std::int64_t spin_end = start + std::min(spin_ns_, timeout_ns);
+    while (monotonic_ns() < spin_end) {
+      for (int k = 0; k < 64; ++k) {
+        cpu_relax();
+        if (changed()) {
+          note_wait(monotonic_ns() - start);
+          return;
+        }
+      }
+    }
+  }
+  const std::int64_t left = start + timeout_ns - monotonic_ns();
+  if (left > 0) {
+    me.waiters.fetch_add(1U, std::memory_order_seq_cst);
+    if (!changed()) {
+      timespec ts{};
+      ts.tv_sec = static_cast<time_t>(left / 1'000'000'000);
+      ts.tv_nsec = static_cast<long>(left % 1'000'000'000);
+      futex(&me.wake_word, FUTEX_WAIT, token, &ts);
+    }
+    me.waiters.fetch_sub(1U, std::memory_order_seq_cst);
+  }
+  note_wait(monotonic_ns() - start);
+}
+
+bool SimCanBus::spin_worthwhile() const { return spin_ns_ > 0 && typical_wait_ns_ < spin_ns_; }
+
+void SimCanBus::note_wait(std::int64_t waited_ns) {
+  // exponential average over about 8 waits
+  typical_wait_ns_ += (waited_ns - typical_wait_ns_) / 8;
 }
 
 std::size_t SimCanBus::joined_nodes() {

@@ -9,7 +9,10 @@
 //                             the interface's bit timing)
 //   sim:NAME[,opt...]         user-space bus NAME ([A-Za-z0-9_.-], at most 32 characters)
 //                             options: fd=0|1, timing=0|1 (bit-time and arbitration model),
-//                             bitrate=N, dbitrate=N, clock=real|virtual, own=0|1
+//                             bitrate=N, dbitrate=N, clock=real|virtual, own=0|1,
+//                             ring=N (receive ring slots, a power of two 16..65536),
+//                             batch=N (this node wakes once N frames wait: a logger),
+//                             spin=US (this node polls up to US microseconds before it sleeps)
 // Unknown schemes, unknown options and bad values are errors naming what was wrong.
 #pragma once
 

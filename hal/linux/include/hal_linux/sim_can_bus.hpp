@@ -26,9 +26,13 @@
 //
 // Receivers block on a 32-bit futex word of their own node (SYS_futex, shared, not PRIVATE),
 // bumped by every producer that writes into their ring and by every advance of virtual time; a
-// producer calls FUTEX_WAKE only when the node has announced a waiter, so send() makes no system
-// call when nobody sleeps. A node may poll its ring for a while before it sleeps
-// (receive_spin_ns): a faster wake-up for a busy CPU.
+// producer calls FUTEX_WAKE only when the node has announced a waiter and has something to
+// receive now (wake_batch frames in its ring, the oldest delivered: on the virtual clock a frame
+// still on the bus wakes nobody until time reaches its end), so send() makes no system call when
+// nobody sleeps and a lockstep cycle wakes a process only for what it can take. A node may poll
+// its ring for a while before it sleeps (receive_spin_ns): a faster wake-up for a busy CPU. The
+// time master waits for the firmware with wait_activity(), woken when another node queues a
+// frame (set_wake_on_submit) instead of polling the bus.
 //
 // Creation and teardown: the creator opens with O_CREAT|O_EXCL, sizes the segment, initialises
 // the header and its own node entry and then publishes the magic with release semantics; openers
@@ -75,7 +79,7 @@
 //            next_delivery_ns() tells the master the next time at which something becomes
 //            deliverable, so a lockstep master can step to it. receive(timeout) still waits at
 //            most `timeout` of wall time (a guard against a dead master); advancing virtual time
-//            wakes all waiting receivers.
+//            wakes the waiting receivers whose oldest frame it delivers.
 //
 // Bus-wide settings (fd, bit rates, timing model, clock source, ring_slots, max_nodes) are fixed
 // by the creator; a joiner asking for different ones is refused with an error that names both
@@ -125,9 +129,15 @@ struct SimCanBusOptions {
   bool receive_own = false;           ///< echo own frames back (CAN_RAW_RECV_OWN_MSGS)
   bool tx_fifo = false;               ///< timing model: send queued frames strictly in order
   std::uint32_t tx_queue_depth = 32;  ///< timing model: pending frames, 1..kSimMaxTxQueue
-  /// Before it sleeps, a blocking receive() polls its ring for up to this long (0..10 ms): wakes
-  /// up faster than the futex at the price of a busy CPU. 0 = sleep at once.
+  /// Before it sleeps, a blocking receive() (and wait_activity()) polls for up to this long
+  /// (0..10 ms): wakes up faster than the futex at the price of a busy CPU. 0 = sleep at once.
+  /// Adaptive: no polling while the recent waits were longer than this.
   std::int64_t receive_spin_ns = 0;
+  /// A sender wakes this node's blocked receive() only once this many frames are deliverable
+  /// in its ring (1..ring_slots/2; 1: at every frame). For a listener that only records, such as
+  /// the bus logger: it then wakes once per batch instead of once per frame, and its own receive
+  /// timeout bounds how long a frame waits.
+  std::uint32_t wake_batch = 1;
 };
 
 /// Arbitration key of a frame: the arbitration-field bits as sent, base id first (lower wins).
@@ -187,14 +197,24 @@ class SimCanBus final : public hal::CanBus {
   [[nodiscard]] bool virtual_time() const;
   /// Current bus time: CLOCK_MONOTONIC or the virtual time.
   [[nodiscard]] std::int64_t bus_time_ns() const;
-  /// Advance the virtual time to t_ns and deliver what has become due; wakes all waiting
-  /// receivers. False (nothing changed) on a real-clock bus or when t_ns is before the current
-  /// virtual time; setting the current time again is allowed.
+  /// Advance the virtual time to t_ns and deliver what has become due; wakes the waiting
+  /// receivers that can take a frame now. False (nothing changed) on a real-clock bus or when t_ns
+  /// is before the current virtual time; setting the current time again is allowed.
   bool set_virtual_time_ns(std::int64_t t_ns);
   /// Earliest bus time at which a frame not yet delivered becomes deliverable (the end of the
   /// frame on the bus, or of the next arbitration winner); INT64_MAX when nothing is pending
   /// (always with the timing model off, where frames are delivered at once).
   [[nodiscard]] std::int64_t next_delivery_ns();
+
+  /// For the lockstep time master: wake this node whenever another node queues a frame (timing
+  /// model) or leaves, so that wait_activity() returns as soon as the firmware has answered.
+  void set_wake_on_submit(bool on);
+  /// A token for wait_activity(), read before looking at what one waits for.
+  [[nodiscard]] std::uint32_t activity_token() const;
+  /// Sleep until something was delivered to this node, virtual time advanced, a node left or
+  /// (with set_wake_on_submit) queued a frame since `token` was read, or for at most
+  /// `timeout_ns` of wall time; polls for receive_spin_ns first. No system call when it spins.
+  void wait_activity(std::uint32_t token, std::int64_t timeout_ns);
 
   /// This node's slot in the node table (0..max_nodes-1).
   [[nodiscard]] std::size_t node_index() const { return node_; }
@@ -211,12 +231,18 @@ class SimCanBus final : public hal::CanBus {
   SimCanBus() = default;
 
   void release();
+  /// Spinning pays only when the waits are short: it is skipped while the recent waits (an
+  /// average over about 8) took longer than receive_spin_ns, e.g. while the other side of a
+  /// lockstep cycle integrates a heavy plant or the machine is loaded.
+  [[nodiscard]] bool spin_worthwhile() const;
+  void note_wait(std::int64_t waited_ns);
 
   SimBusShared* shm_ = nullptr;
   std::size_t map_size_ = 0;
   int owner_pid_ = 0;
   std::uint32_t node_ = 0;
   std::int64_t spin_ns_ = 0;
+  std::int64_t typical_wait_ns_ = 0;
   char shm_path_[48] = {};
   char display_name_[48] = {};
 };
