@@ -250,14 +250,19 @@ int CommandLine::run(const std::function<int(Session&)>& body, const Stats& stat
     std::fprintf(stderr, "%s: writing --log '%s' failed\n", spec_.name, log_path_.c_str());
   }
   if (stats_file != nullptr) {
+    const Stats::LockstepWall& w = stats.lockstep_wall;
     std::fprintf(stats_file,
                  "{\"status\": %s, \"cycles\": %llu, \"watchdog_faults\": %llu, \"emcy_sent\": "
-                 "%llu, \"commands_rejected\": %llu, \"missed_command_cycles\": %llu%s}\n",
+                 "%llu, \"commands_rejected\": %llu, \"missed_command_cycles\": %llu, "
+                 "\"simulated_s\": %.9g, \"cpu_s\": %.6f, \"lockstep_wall_s\": {\"cycling\": "
+                 "%.6f, \"integrate\": %.6f, \"sample\": %.6f, \"publish\": %.6f, "
+                 "\"wait_bus\": %.6f, \"wait_idle\": %.6f}%s}\n",
                  json_string(stats.status).c_str(), static_cast<unsigned long long>(stats.cycles),
                  static_cast<unsigned long long>(stats.watchdog_faults),
                  static_cast<unsigned long long>(stats.emcy_sent),
                  static_cast<unsigned long long>(stats.commands_rejected),
-                 static_cast<unsigned long long>(stats.missed_command_cycles),
+                 static_cast<unsigned long long>(stats.missed_command_cycles), stats.simulated_s,
+                 stats.cpu_s, w.cycling, w.integrate, w.sample, w.publish, w.wait_bus, w.wait_idle,
                  extra_json().c_str());
     if (std::fclose(stats_file) != 0) {
       std::fprintf(stderr, "%s: writing --stats '%s' failed\n", spec_.name, stats_path_.c_str());

@@ -21,17 +21,9 @@ namespace co = protocol::canopen;
 
 constexpr std::int64_t kNoTime = std::numeric_limits<std::int64_t>::max();
 constexpr std::int64_t kPollSliceNs = 5'000'000;        // blocking waits in slices (stop requests)
-constexpr std::int64_t kIdleSleepNs = 20'000;           // virtual-clock waits for the firmware
 constexpr std::int64_t kProgressPeriodNs = 50'000'000;  // about 20 progress lines a second
 constexpr double kMaxIntervalS = 10.0;                  // longest real-time interval integrated
 constexpr int kLoggedWaitProblems = 20;                 // then only counted (summary at the end)
-
-void sleep_ns(std::int64_t ns) {
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(ns / 1'000'000'000);
-  ts.tv_nsec = static_cast<long>(ns % 1'000'000'000);
-  nanosleep(&ts, nullptr);
-}
 
 plant::DriveNodeConfig drive_config(const LoopConfig& c, const Robot& robot) {
   plant::DriveNodeConfig d;
@@ -289,9 +281,22 @@ class Plant final : public Loop {
   /// watchdog_cycles times.
   bool firmware_departed() {
     if (sim_ == nullptr || joined_at_start_ == 0) return false;
-    // checked on the wall clock every few waits only (joined_nodes() takes the bus mutex)
-    if (++departure_polls_ % 64 != 0) return false;
     return sim_->joined_nodes() < joined_at_start_;
+  }
+
+  /// Virtual clock with the timing model: nothing is on the bus, the plant waits in wall time
+  /// for another node to queue a frame (or to leave): woken by the bus, not by polling.
+  void wait_for_bus(std::uint32_t token, std::int64_t wall_left) {
+    const std::int64_t t = hal_linux::monotonic_ns();
+    sim_->wait_activity(token, std::min(wall_left, kPollSliceNs));
+    idle_ns_ += hal_linux::monotonic_ns() - t;
+  }
+
+  /// Adds the wall time since `t` to `sum` and returns now.
+  static std::int64_t lap(std::int64_t t, double& sum) {
+    const std::int64_t now = hal_linux::monotonic_ns();
+    sum += static_cast<double>(now - t) * 1e-9;
+    return now;
   }
 
   void finish() {
@@ -302,6 +307,8 @@ class Plant final : public Loop {
       stats_.commands_rejected += c.commands_rejected;
     }
     stats_.missed_command_cycles = missed_cycles_;
+    if (cfg_.lockstep) stats_.simulated_s = static_cast<double>(stats_.cycles) * cfg_.period_s;
+    stats_.cpu_s = static_cast<double>(hal_linux::thread_cpu_ns()) * 1e-9;
     robot_.finish(*this);
     if (gt_ != nullptr) std::fflush(gt_);
     progress(last_t_s_, true);
@@ -344,7 +351,9 @@ class Plant final : public Loop {
   /// Until NMT start: answer NMT, step virtual time for frames on their way.
   bool boot_lockstep() {
     const std::int64_t guard_end = hal_linux::monotonic_ns() + boot_guard_ns_;
+    if (timing_virtual_) sim_->set_wake_on_submit(true);
     for (;;) {
+      const std::uint32_t token = timing_virtual_ ? sim_->activity_token() : 0U;
       if (stop_.load()) {
         fault("stopped by signal before NMT start");
         return false;
@@ -365,7 +374,7 @@ class Plant final : public Loop {
         return false;
       }
       if (timing_virtual_) {
-        sleep_ns(kIdleSleepNs);
+        wait_for_bus(token, guard_end - wall);
       } else {
         const plant::DrivePollResult r =
             node_.poll(std::min(guard_end - wall, kPollSliceNs), bus_now(0));
@@ -397,6 +406,7 @@ class Plant final : public Loop {
     const std::int64_t deadline = t_k + deadline_ns_;
     const std::int64_t next_sync = t_k + period_ns_;
     for (;;) {
+      const std::uint32_t token = timing_virtual_ ? sim_->activity_token() : 0U;
       w.frames += drain(bus_now(t_k));
       if (node_.commands_complete()) {
         w.complete = true;
@@ -426,10 +436,11 @@ class Plant final : public Loop {
         return w;
       }
       if (timing_virtual_) {
-        sleep_ns(kIdleSleepNs);  // the firmware computes: no virtual time passes, nothing queued
+        wait_for_bus(token, wall_end - wall);  // the firmware computes: no virtual time passes
       } else {
         const plant::DrivePollResult r =
             node_.poll(std::min(wall_end - wall, kPollSliceNs), bus_now(t_k));
+        idle_ns_ += hal_linux::monotonic_ns() - wall;
         w.frames += r.frames;
         if (r.sync) note_foreign_sync();
       }
@@ -447,6 +458,16 @@ class Plant final : public Loop {
     info("NMT start: cycling from t = %.6f s (bus time), at most %" PRIu64 " cycles", t0 * 1e-9,
          cycles_max);
     std::uint32_t silent = 0;
+    Stats::LockstepWall& wall = stats_.lockstep_wall;
+    const std::int64_t cycling_start = hal_linux::monotonic_ns();
+    // The cycle's last phase is timed by the loop's end (see the lap() calls below).
+    struct Timed {
+      Stats& s;
+      std::int64_t start;
+      ~Timed() {
+        s.lockstep_wall.cycling += static_cast<double>(hal_linux::monotonic_ns() - start) * 1e-9;
+      }
+    } timed{stats_, cycling_start};
     for (std::uint64_t k = 0;; ++k) {
       if (stop_.load()) {
         fault("stopped by signal");
@@ -473,7 +494,9 @@ class Plant final : public Loop {
             "the drives' watchdogs fire",
             silent, cfg_.lockstep_guard_s);
       }
+      std::int64_t t = hal_linux::monotonic_ns();
       latch_and_sample(k, t_s, cfg_.period_s);
+      t = lap(t, wall.sample);
       if (gone) return;
       if (const char* why = robot_.ended()) {
         publish();  // the faulted statuswords (the EMCYs went out with the fault)
@@ -483,7 +506,15 @@ class Plant final : public Loop {
       send_sync();
       publish();
       progress(t_s, false);
+      t = lap(t, wall.publish);
+      idle_ns_ = 0;
       const WaitResult w = wait_commands(t_k);
+      {
+        const double idle = static_cast<double>(idle_ns_) * 1e-9;
+        wall.wait_idle += idle;
+        wall.wait_bus -= idle;
+        t = lap(t, wall.wait_bus);
+      }
       if (w.late) {
         ++late_cycles_;
         warn_limited(late_warnings_,
@@ -523,6 +554,7 @@ class Plant final : public Loop {
         return;
       }
       integrate(cfg_.period_s);
+      (void)lap(t, wall.integrate);
     }
   }
 
@@ -664,7 +696,6 @@ class Plant final : public Loop {
   bool released_since_sync_ = true;  ///< real time: a heartbeat was released after the last SYNC
   std::uint64_t sync_cycle_ = 0;     ///< real time: the unwrapped cycle of the last SYNC
   std::size_t joined_at_start_ = 0;
-  std::uint64_t departure_polls_ = 0;
   double ahead_s_ = 0.0;         ///< real time: integrated beyond the last SYNC [s]
   double ahead_excess_s_ = 0.0;  ///< real time: total integrated past SYNCs that came early [s]
   double carry_s_ = 0.0;         ///< real time: ahead of the last SYNC, still to be taken off [s]
@@ -679,6 +710,7 @@ class Plant final : public Loop {
   std::uint64_t missed_cycles_ = 0;
   std::uint64_t foreign_syncs_ = 0;
   std::uint64_t sync_send_failures_ = 0;
+  std::int64_t idle_ns_ = 0;  ///< lockstep: wall time of this cycle's waits on the bus
   int late_cycles_ = 0;
   int guard_cycles_ = 0;
   int late_warnings_ = 0;

@@ -123,6 +123,22 @@ struct Stats {
   std::uint64_t emcy_sent = 0;
   std::uint64_t commands_rejected = 0;
   std::uint64_t missed_command_cycles = 0;
+  /// Where the wall time of a lockstep run went, seconds summed over the cycles (the plant is the
+  /// time master: its cycle is the run's critical path). cycling: from the first cycle to the
+  /// end of the last; integrate: the mechanics; sample: latch, sensors and the ground-truth row;
+  /// publish: SYNC, sensor and feedback frames; wait_bus: the bus calls while it waits for the
+  /// commands (draining, stepping the virtual time); wait_idle: waiting on the bus in between
+  /// (the firmware computing, the hand-over to and from it).
+  struct LockstepWall {
+    double cycling = 0.0;
+    double integrate = 0.0;
+    double sample = 0.0;
+    double publish = 0.0;
+    double wait_bus = 0.0;
+    double wait_idle = 0.0;
+  } lockstep_wall;
+  double simulated_s = 0.0;  ///< cycles x period
+  double cpu_s = 0.0;        ///< the plant thread's CPU time over the whole process life
 };
 
 /// The drives' signals of the current cycle, one entry per axis.
