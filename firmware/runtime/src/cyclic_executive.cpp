@@ -684,7 +684,8 @@ void CyclicExecutive::log_summary() {
   l.str(", rejected ").u64(stats_.rejects.total()).str(", EMCY ").u64(stats_.emcy_received);
   info(l);
   hal::LogLine<200> t;
-  t.str("compute: p50 ").fixed(us(stats_.compute.percentile(0.5)), 2).str(" us, p99 ");
+  t.str(cfg_.mode == Mode::kLockstep ? "compute (thread CPU time): p50 " : "compute: p50 ");
+  t.fixed(us(stats_.compute.percentile(0.5)), 2).str(" us, p99 ");
   t.fixed(us(stats_.compute.percentile(0.99)), 2).str(" us, max ");
   t.fixed(us(stats_.compute.max()), 2).str(" us (budget ").fixed(us(cfg_.budget_ns), 0);
   t.str(" us, overruns ").u64(stats_.overruns).chr(')');
@@ -728,6 +729,7 @@ int CyclicExecutive::run() {
                     (cfg_.feedback_window_ns > 0 ? cfg_.feedback_window_ns : cfg_.period_ns / 2);
       collect_feedback(deadline);
       const std::int64_t t0 = p_.clock.now_ns();
+      const std::int64_t c0 = p_.clock.cpu_time_ns();
       step();
       // The cycle that sees every drive disabled ends the run with NMT stop in place of its
       // commands: the plant then has no command to wait for, and in lockstep nothing races
@@ -737,9 +739,13 @@ int CyclicExecutive::run() {
       } else {
         send_commands();
       }
-      const std::int64_t compute = p_.clock.now_ns() - t0;
+      const std::int64_t wall = p_.clock.now_ns() - t0;
+      const std::int64_t cpu = p_.clock.cpu_time_ns() - c0;
+      const bool on_cpu = cfg_.mode == Mode::kLockstep;
+      const std::int64_t compute = on_cpu ? cpu : wall;
       ++stats_.cycles;
       stats_.compute.add(compute);
+      stats_.compute_alt.add(on_cpu ? wall : cpu);
       if (compute > cfg_.budget_ns) ++stats_.overruns;
       record_row(compute);
       if (fault_) {
@@ -776,15 +782,20 @@ void CyclicExecutive::write_stats(hal::StatsSink& s) const {
   s.integer("run_cycles", u(stats_.run_cycles));
   s.integer("run_cycles_requested", u(cfg_.run_cycles));
   s.number("budget_us", us(cfg_.budget_ns));
-  s.begin_group("cycle_compute_us");
-  s.number("p50", us(stats_.compute.percentile(0.5)));
-  s.number("p99", us(stats_.compute.percentile(0.99)));
-  s.number("p999", us(stats_.compute.percentile(0.999)));
-  s.number("max", us(stats_.compute.max()));
-  s.number("mean", stats_.compute.count() == 0
-                       ? 0.0
-                       : us(stats_.compute.sum()) / static_cast<double>(stats_.compute.count()));
-  s.end_group();
+  const auto group = [&](const char* name, const LatencyHistogram& h) {
+    s.begin_group(name);
+    s.number("p50", us(h.percentile(0.5)));
+    s.number("p99", us(h.percentile(0.99)));
+    s.number("p999", us(h.percentile(0.999)));
+    s.number("max", us(h.max()));
+    s.number("mean", h.count() == 0 ? 0.0 : us(h.sum()) / static_cast<double>(h.count()));
+    s.end_group();
+  };
+  const bool on_cpu = cfg_.mode == Mode::kLockstep;
+  group("cycle_compute_us", stats_.compute);
+  s.text("cycle_compute_basis", on_cpu ? "thread CPU time" : "wall clock");
+  group("cycle_compute_wall_us", on_cpu ? stats_.compute_alt : stats_.compute);
+  group("cycle_compute_cpu_us", on_cpu ? stats_.compute : stats_.compute_alt);
   s.text("percentile_resolution",
          "log-linear histogram: exact below 64 ns, else bins of 1/32 of the value (3.1 %); "
          "percentiles are bin upper edges, max is exact");

@@ -19,6 +19,11 @@ class Clock {
   /// the time-stamp counter or 0 where none is available). Only differences are meaningful.
   [[nodiscard]] virtual std::uint64_t cycle_count() { return 0; }
 
+  /// CPU time of the calling thread in nanoseconds (only differences are meaningful): what the
+  /// task itself consumed, without the time it was preempted. On a target that runs the task
+  /// alone (bare metal) it is the monotonic time, the default.
+  [[nodiscard]] virtual std::int64_t cpu_time_ns() { return now_ns(); }
+
   /// Frequency of cycle_count() in Hz, 0 when there is no cycle counter.
   [[nodiscard]] virtual std::uint64_t cycle_frequency_hz() const { return 0; }
 

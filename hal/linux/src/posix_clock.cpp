@@ -15,7 +15,15 @@ std::int64_t monotonic_ns() {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
 }
 
+std::int64_t thread_cpu_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
+}
+
 std::int64_t PosixClock::now_ns() { return monotonic_ns(); }
+
+std::int64_t PosixClock::cpu_time_ns() { return thread_cpu_ns(); }
 
 void PosixClock::sleep_until_ns(std::int64_t deadline_ns) {
   timespec ts{};

@@ -28,8 +28,12 @@
 //   Then: the Cia402Masters take the fresh statuswords, the active law runs (RUN only), the
 //   commands (controlword + effort, one Command frame per drive or one packed FD frame) go out.
 //   The compute time is measured with the HAL clock from "feedback complete" (all fresh or
-//   deadline) to "commands sent"; above budget is an overrun. Then the record row is written
-//   (record sink table "cycles" and the flight recorder).
+//   deadline) to "commands sent", both as wall time and as the thread's CPU time
+//   (Clock::cpu_time_ns). The budget is checked on the CPU time in lockstep, where a process
+//   that was preempted has not computed any longer (virtual time does not move while it waits),
+//   and on the wall time in real time, where the deadline is the wall clock's; above budget is
+//   an overrun. Then the record row (its compute_ns: the budget's measure) is written (record
+//   sink table "cycles" and the flight recorder).
 //
 // Feedback of an axis is fresh in a cycle when its Feedback and Feedback2 (or one FeedbackFd)
 // for this SYNC were accepted. A cycle without fresh feedback of an axis (missing or rejected
@@ -121,8 +125,9 @@ struct ExecutiveStats {
   std::uint64_t rx_frames = 0;
   std::uint64_t commands_saturated = 0;  ///< command frames with a clamped field
   protocol::RejectCounters rejects{};    ///< rejected frames by reason
-  LatencyHistogram compute;              ///< compute time per cycle, ns
-  LatencyHistogram wakeup;               ///< realtime: wake-up lateness, ns
+  LatencyHistogram compute;              ///< compute time per cycle on the budget's measure, ns
+  LatencyHistogram compute_alt;  ///< the other measure: wall time in lockstep, else CPU time
+  LatencyHistogram wakeup;       ///< realtime: wake-up lateness, ns
   bool stop_requested = false;
   std::int64_t boot_ns = 0;  ///< time from NMT reset communication to the last boot-up
 };
