@@ -3,7 +3,8 @@
 //
 //   canlog [--bus URI] [--out FILE] [--ready-file FILE] [--max-frames N] [--duration S]
 //
-// Stops on SIGINT/SIGTERM, after N frames or after S seconds; prints the counters on stderr.
+// Stops on SIGINT/SIGTERM (after logging what was delivered until then), after N frames or after
+// S seconds; prints the counters on stderr.
 // With --ready-file it creates FILE once it has joined the bus, so a script can start the
 // other nodes only when nothing will be missed.
 #include <signal.h>
@@ -109,18 +110,28 @@ int main(int argc, char** argv) {
                      : INT64_MAX;
   std::uint64_t n = 0;
   hal::CanFrame f;
-  while (!g_stop.load() && hal_linux::monotonic_ns() < t_end &&
-         (max_frames <= 0 || static_cast<double>(n) < max_frames)) {
-    const hal::CanStatus st = sel.bus->receive(f, 50'000'000);
-    if (st == hal::CanStatus::kTimeout || st == hal::CanStatus::kWouldBlock) continue;
-    if (st != hal::CanStatus::kOk) {
-      std::fprintf(stderr, "canlog: receive failed: %s\n", hal::to_string(st));
-      break;
-    }
+  auto write = [&] {
     const std::string line = hal_linux::format_candump_line(f, iface, f.timestamp_ns);
     std::fputs(line.c_str(), out);
     std::fputc('\n', out);
     ++n;
+  };
+  auto room = [&] { return max_frames <= 0 || static_cast<double>(n) < max_frames; };
+  bool failed = false;
+  while (!g_stop.load() && hal_linux::monotonic_ns() < t_end && room()) {
+    const hal::CanStatus st = sel.bus->receive(f, 50'000'000);
+    if (st == hal::CanStatus::kTimeout || st == hal::CanStatus::kWouldBlock) continue;
+    if (st != hal::CanStatus::kOk) {
+      std::fprintf(stderr, "canlog: receive failed: %s\n", hal::to_string(st));
+      failed = true;
+      break;
+    }
+    write();
+  }
+  // Stopped by a signal: what has been delivered is still logged (a batched listener, bus
+  // option batch=N, may hold up to N - 1 frames it was not woken for).
+  while (!failed && g_stop.load() && room() && sel.bus->receive(f, 0) == hal::CanStatus::kOk) {
+    write();
   }
   std::fflush(out);
   const hal::CanCounters c = sel.bus->counters();

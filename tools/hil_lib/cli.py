@@ -15,6 +15,14 @@ import sys
 from hil_lib import analysis, config, scenarios, supervise
 from hil_lib.config import UsageError
 
+# Frames that wake the bus logger on the user-space bus (bus option batch=N; the ring holds
+# 4096 frames per node, so the logger has 3840 frames of room while it writes a batch).
+LOGGER_WAKE_BATCH = 256
+
+# How long the plant and the firmware poll the user-space bus before they sleep, in lockstep
+# (bus option spin=US).
+LOCKSTEP_SPIN_US = 50
+
 RUN_FILES = ("summary.json", "summary.txt", "firmware.csv", "plant.csv", "bus.candump.log",
              "firmware.log", "plant.log")
 
@@ -343,15 +351,23 @@ def cmd_run(args):
         # the firmware notices the missing SYNC / feedback, disables the drives and exits
         "firmware": 10.0 + values.get("runtime.sync_timeout_ms", 2000) * 1e-3,
     }
-    canlog_cmd = [bins["canlog"], "--bus", bus.uri, "--out", os.path.join(out, "bus.candump.log"),
+    # The logger only records: on the user-space bus it is woken once per batch of frames, not
+    # for every frame (it logs the rest when it is stopped), which keeps it off the cycle.
+    canlog_uri = bus.uri + (",batch=%d" % LOGGER_WAKE_BATCH if bus.kind == "sim" else "")
+    canlog_cmd = [bins["canlog"], "--bus", canlog_uri, "--out", os.path.join(out, "bus.candump.log"),
                   "--ready-file", os.path.join(out, ".canlog-ready"),
                   "--duration", "%g" % (deadline + 60)]
-    plant_cmd = [bins[scenario.plant], "--bus", bus.uri, "--mode", mode, "--duration",
+    # In lockstep the plant and the firmware hand the cycle to each other twice a cycle: on the
+    # user-space bus each polls briefly before it sleeps (adaptive: not while the other side's
+    # turns are longer), which saves the futex wake-up on each hand-over.
+    node_uri = bus.uri + (",spin=%d" % LOCKSTEP_SPIN_US
+                          if bus.kind == "sim" and mode == "lockstep" else "")
+    plant_cmd = [bins[scenario.plant], "--bus", node_uri, "--mode", mode, "--duration",
                  repr(duration), "--seed", str(args.seed), "--log", os.path.join(out, "plant.csv"),
                  "--stats", os.path.join(out, "plant.stats.json"), "--progress"]
     for s in plant_sets:
         plant_cmd += ["--set", s]
-    fw_cmd = [bins[scenario.firmware], "--bus", bus.uri, "--record",
+    fw_cmd = [bins[scenario.firmware], "--bus", node_uri, "--record",
               os.path.join(out, "firmware.csv"), "--stats", os.path.join(out, "firmware.stats.json")]
     if mode == "realtime":
         fw_cmd.append("--realtime-priority")
@@ -482,6 +498,9 @@ def summarize(args, scenario, controller, mode, duration, bus, period_s, run_cyc
         "faults": faults,
         "cycle_compute_us": compute if isinstance(compute, dict) else
         {"p50": None, "p99": None, "p999": None, "max": None},
+        "cycle_compute_basis": fws.get("cycle_compute_basis"),
+        "cycle_compute_wall_us": fws.get("cycle_compute_wall_us"),
+        "cycle_compute_cpu_us": fws.get("cycle_compute_cpu_us"),
         "budget_us": fws.get("budget_us", values.get("runtime.budget_us")),
         "overruns": fws.get("overruns"),
         "wakeup_jitter_us": fws.get("wakeup_jitter_us"),
@@ -504,6 +523,7 @@ def summarize(args, scenario, controller, mode, duration, bus, period_s, run_cyc
         "fault_injection": oc.injected,
         "processes": {name: c.info() for name, c in children.items()},
         "wall_time_s": round(oc.wall_s, 3),
+        **_speed(mode, period_s, pls, fws, children),
         "run_folder": out,
         "files": [],
         "plots": [],
@@ -519,6 +539,39 @@ def summarize(args, scenario, controller, mode, duration, bus, period_s, run_cyc
                                                                        "summary.txt"]
     summary["files"] = sorted(set(summary["files"]))
     return summary
+
+
+def _speed(mode, period_s, pls, fws, children):
+    """realtime_factor (simulated time over the plant's cycling wall time, lockstep) and where the
+    wall time of a cycle went, in microseconds per cycle (means): the plant is the time master,
+    its cycle the critical path. plant_integrate, plant_sample and plant_bus are the plant's own
+    phases; waiting_for_firmware is the plant waiting on the bus for the commands, which holds the
+    firmware's handling of the frames, its compute (firmware_compute, shown apart) and the two
+    hand-overs; logger_cpu is the bus logger's CPU time, spent beside the cycle on another core.
+    realtime_factor_bound is the factor if nothing but the plant's own computation took time."""
+    w = pls.get("lockstep_wall_s") if isinstance(pls, dict) else None
+    cycles = pls.get("cycles") if isinstance(pls, dict) else None
+    if mode != "lockstep" or not isinstance(w, dict) or not cycles or not w.get("cycling"):
+        return {"realtime_factor": None, "realtime_factor_bound": None, "cycle_wall_us": None}
+    per = lambda v: round(1e6 * v / cycles, 2)
+    fw_mean = (fws.get("cycle_compute_wall_us") or {}).get("mean") if isinstance(fws, dict) \
+        else None
+    logger = children.get("canlog")
+    own = w["integrate"] + w["sample"]
+    return {
+        "realtime_factor": round(pls["simulated_s"] / w["cycling"], 2),
+        "realtime_factor_bound": round(pls["simulated_s"] / own, 2) if own > 0 else None,
+        "cycle_wall_us": {
+            "total": per(w["cycling"]),
+            "plant_integrate": per(w["integrate"]),
+            "plant_sample": per(w["sample"]),
+            "plant_bus": per(w["publish"] + w["wait_bus"]),
+            "waiting_for_firmware": per(w["wait_idle"]),
+            "firmware_compute": None if fw_mean is None else round(fw_mean, 2),
+            "logger_cpu": None if logger is None or logger.cpu_s is None
+            else per(logger.cpu_s),
+        },
+    }
 
 
 def _g(v, fmt="%.3g"):
@@ -538,10 +591,24 @@ def summary_text(s, rel_out):
     lines.append("cycles %s (RUN %s) at %g Hz; enable %s cycles, disable %s cycles" % (
         _g(s["cycles"], "%d"), _g(s["run_cycles"], "%d"), 1.0 / s["period_s"],
         _g(s["enable_cycles"], "%d"), _g(s["disable_cycles"], "%d")))
-    lines.append("compute per cycle [us]: p50 %s  p99 %s  p99.9 %s  max %s  (budget %s, "
-                 "overruns %s)" % (_g(c.get("p50")), _g(c.get("p99")), _g(c.get("p999")),
+    lines.append("compute per cycle [us%s]: p50 %s  p99 %s  p99.9 %s  max %s  (budget %s, "
+                 "overruns %s)" % (", " + s["cycle_compute_basis"] if s.get("cycle_compute_basis")
+                                   else "", _g(c.get("p50")), _g(c.get("p99")), _g(c.get("p999")),
                                    _g(c.get("max")), _g(s["budget_us"], "%g"),
                                    _g(s["overruns"], "%d")))
+    cw = s.get("cycle_compute_wall_us")
+    if s.get("cycle_compute_basis") == "thread CPU time" and isinstance(cw, dict):
+        lines.append("  wall clock beside it [us]: p50 %s  p99 %s  p99.9 %s  max %s" % (
+            _g(cw.get("p50")), _g(cw.get("p99")), _g(cw.get("p999")), _g(cw.get("max"))))
+    cw = s.get("cycle_wall_us")
+    if isinstance(cw, dict):
+        lines.append("speed: %s x real time (the plant alone: %s x); per cycle [us]: total %s = "
+                     "plant %s integrate + %s sample + %s bus, waiting %s (firmware compute %s); "
+                     "logger %s CPU" % (
+                         _g(s["realtime_factor"]), _g(s["realtime_factor_bound"]),
+                         _g(cw["total"]), _g(cw["plant_integrate"]), _g(cw["plant_sample"]),
+                         _g(cw["plant_bus"]), _g(cw["waiting_for_firmware"]),
+                         _g(cw["firmware_compute"]), _g(cw["logger_cpu"])))
     j = s["wakeup_jitter_us"]
     if isinstance(j, dict):
         lines.append("wake-up jitter [us]: p50 %s  p99 %s  max %s" % (

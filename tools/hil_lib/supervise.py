@@ -35,6 +35,7 @@ class Child:
         self.rc = None
         self.stopped_by_runner = None  # why the runner signalled it, if it did
         self.term_sent = None          # monotonic time of the SIGTERM, if any
+        self.cpu_s = None              # user + system CPU time, once it has ended
 
     @property
     def pid(self):
@@ -42,12 +43,23 @@ class Child:
 
     def poll(self):
         if self.rc is None:
-            rc = self.popen.poll()
-            if rc is not None:
-                self.rc = rc
-                self.ended = time.monotonic()
-                self.log.close()
+            # wait4 instead of Popen.poll: the same reaping, plus the child's CPU time
+            try:
+                pid, status, usage = os.wait4(self.popen.pid, os.WNOHANG)
+            except ChildProcessError:  # reaped elsewhere: Popen knows the status
+                pid, status, usage = 0, None, None
+                if self.popen.poll() is not None:
+                    self._ended(self.popen.returncode)
+            if pid != 0:
+                self.popen.returncode = os.waitstatus_to_exitcode(status)
+                self.cpu_s = usage.ru_utime + usage.ru_stime
+                self._ended(self.popen.returncode)
         return self.rc
+
+    def _ended(self, rc):
+        self.rc = rc
+        self.ended = time.monotonic()
+        self.log.close()
 
     def alive(self):
         return self.poll() is None
@@ -90,6 +102,7 @@ class Child:
             "exit_status": self.rc if self.rc is not None and self.rc >= 0 else None,
             "signal": signal.Signals(-self.rc).name if self.rc is not None and self.rc < 0 else None,
             "wall_s": round((self.ended or time.monotonic()) - self.started, 3),
+            "cpu_s": None if self.cpu_s is None else round(self.cpu_s, 3),
             "stopped_by_runner": self.stopped_by_runner,
         }
 
