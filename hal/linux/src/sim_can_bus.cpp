@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <linux/futex.h>
 #include <pthread.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
@@ -244,6 +245,23 @@ void cpu_relax() {
 #elif defined(__aarch64__)
   asm volatile("yield");
 #endif
+}
+
+/// Polls `done` until it holds or the monotonic clock reaches `until_ns`: the first 2 us on the
+/// CPU alone, then with a sched_yield() every 64 polls, so that a process that shares this CPU
+/// (on a loaded machine, often the very one that is waited for) still gets to run.
+template <typename F>
+bool poll_until(std::int64_t until_ns, F&& done) {
+  const std::int64_t yield_from = monotonic_ns() + 2'000;
+  for (;;) {
+    for (int k = 0; k < 64; ++k) {
+      cpu_relax();
+      if (done()) return true;
+    }
+    const std::int64_t now = monotonic_ns();
+    if (now >= until_ns) return false;
+    if (now >= yield_from) sched_yield();
+  }
 }
 
 // ------------------------------------------------------------------------------------------
@@ -902,8 +920,10 @@ hal::CanStatus SimCanBus::receive(hal::CanFrame& out, std::int64_t timeout_ns) {
   std::int64_t blocked_since = 0;  // when this call first found nothing to receive
 
   for (;;) {
-    // Timing model: decide arbitrations that have become due (cheap check first).
-    if (timing && shm_->pending_total.load(std::memory_order_acquire) > 0U &&
+    // Timing model on the real clock: decide arbitrations that have become due (cheap check
+    // first). On the virtual clock a decision falls due only when time moves, and the time
+    // master's set_virtual_time_ns() makes it then: a receiver never needs the mutex.
+    if (timing && !virt && shm_->pending_total.load(std::memory_order_acquire) > 0U &&
         shm_->bus_free_at.load(std::memory_order_relaxed) <= bus_now(shm_)) {
       std::uint64_t wake = 0;
       if (lock_bus(shm_)) {
@@ -961,14 +981,7 @@ hal::CanStatus SimCanBus::receive(hal::CanFrame& out, std::int64_t timeout_ns) {
       spun = true;
       std::int64_t spin = spin_ns_;
       if (wait_ns >= 0) spin = std::min(spin, wait_ns);
-      const std::int64_t spin_end = monotonic_ns() + spin;
-      bool changed = false;
-      while (!changed && monotonic_ns() < spin_end) {
-        for (int k = 0; k < 64 && !changed; ++k) {
-          cpu_relax();
-          changed = news();
-        }
-      }
+      (void)poll_until(monotonic_ns() + spin, news);
       continue;  // look again, then sleep with the remaining time
     }
 
@@ -1084,15 +1097,9 @@ void SimCanBus::wait_activity(std::uint32_t token, std::int64_t timeout_ns) {
   if (changed()) return;
   const std::int64_t start = monotonic_ns();
   if (spin_worthwhile()) {
-    const std::int64_t spin_end = start + std::min(spin_ns_, timeout_ns);
-    while (monotonic_ns() < spin_end) {
-      for (int k = 0; k < 64; ++k) {
-        cpu_relax();
-        if (changed()) {
-          note_wait(monotonic_ns() - start);
-          return;
-        }
-      }
+    if (poll_until(start + std::min(spin_ns_, timeout_ns), changed)) {
+      note_wait(monotonic_ns() - start);
+      return;
     }
   }
   const std::int64_t left = start + timeout_ns - monotonic_ns();
@@ -1114,6 +1121,23 @@ bool SimCanBus::spin_worthwhile() const { return spin_ns_ > 0 && typical_wait_ns
 void SimCanBus::note_wait(std::int64_t waited_ns) {
   // exponential average over about 8 waits
   typical_wait_ns_ += (waited_ns - typical_wait_ns_) / 8;
+}
+
+std::int64_t SimCanBus::advance_to_next_delivery(std::int64_t limit_ns) {
+  if (shm_ == nullptr || shm_->timing_model == 0U || shm_->virtual_time == 0U) return kNoTime;
+  if (!lock_bus(shm_)) return kNoTime;
+  std::uint64_t wake = 0;
+  const std::int64_t now = shm_->virtual_now.load(std::memory_order_relaxed);
+  arbitrate(shm_, now, &wake);
+  const std::int64_t next = next_delivery_locked(shm_, now);
+  if (next != kNoTime && next <= limit_ns && next >= now) {
+    shm_->virtual_now.store(next, std::memory_order_seq_cst);
+    arbitrate(shm_, next, &wake);
+    wake = live_mask(shm_);  // frames may have become deliverable in any ring
+  }
+  unlock_bus(shm_);
+  wake_nodes(shm_, wake);
+  return next;
 }
 
 std::size_t SimCanBus::joined_nodes() {

@@ -360,13 +360,7 @@ class Plant final : public Loop {
       }
       (void)drain(bus_now(0));
       if (node_.operational_axes() > 0) return true;
-      if (timing_virtual_) {
-        const std::int64_t nd = sim_->next_delivery_ns();
-        if (nd != kNoTime) {
-          (void)sim_->set_virtual_time_ns(nd);
-          continue;
-        }
-      }
+      if (timing_virtual_ && sim_->advance_to_next_delivery(kNoTime) != kNoTime) continue;
       const std::int64_t wall = hal_linux::monotonic_ns();
       if (wall >= guard_end) {
         fault("no NMT start from the firmware within %.3g s (plant.boot_guard_s)",
@@ -415,12 +409,10 @@ class Plant final : public Loop {
       }
       if (stop_.load()) return w;
       if (timing_virtual_) {
-        const std::int64_t nd = sim_->next_delivery_ns();
+        // the next delivery instant, stepped to when it is not past SYNC k+1
+        const std::int64_t nd = sim_->advance_to_next_delivery(next_sync);
         if (nd != kNoTime) {
-          if (nd <= next_sync) {
-            (void)sim_->set_virtual_time_ns(nd);
-            continue;
-          }
+          if (nd <= next_sync) continue;
           w.late = true;
           return w;
         }

@@ -216,6 +216,11 @@ class SimCanBus final : public hal::CanBus {
   /// `timeout_ns` of wall time; polls for receive_spin_ns first. No system call when it spins.
   void wait_activity(std::uint32_t token, std::int64_t timeout_ns);
 
+  /// The lockstep master's step, under one lock: next_delivery_ns() and, when that is at or
+  /// before limit_ns, set_virtual_time_ns() to it. Returns the next delivery time (INT64_MAX:
+  /// nothing pending, or not a virtual-clock bus with the timing model).
+  std::int64_t advance_to_next_delivery(std::int64_t limit_ns);
+
   /// This node's slot in the node table (0..max_nodes-1).
   [[nodiscard]] std::size_t node_index() const { return node_; }
   /// Joined nodes, including slots of processes that died and were not reclaimed yet
