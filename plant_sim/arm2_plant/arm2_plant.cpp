@@ -11,6 +11,7 @@
 
 #include "drive_model.hpp"
 #include "force_sensor_frame.hpp"
+#include "hal_linux/number_text.hpp"
 #include "plant/drive_node.hpp"
 
 namespace arm2_plant {
@@ -90,17 +91,32 @@ class Arm2 final : public plant_process::Robot {
       const plant_process::DriveSignals& sig = loop.signals();
       const plant::DriveNode& node = loop.node();
       const Eigen::Vector2d ee = plant::end_effector_position(cfg_.arm, state_.q);
-      std::fprintf(
-          gt, "%" PRIu64 ",%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%d,%d",
-          cycle, t_s, state_.q[0], state_.q[1], state_.qd[0], state_.qd[1], sig.setpoint[0],
-          sig.setpoint[1], sig.actual[0], sig.actual[1], ee[0], ee[1],
-          static_cast<int>(node.state_machine(0).state()),
-          static_cast<int>(node.state_machine(1).state()));
-      if (contact_on_) {
-        std::fprintf(gt, ",%.12g,%.12g,%.12g,%.12g,%.12g,%.12g", contact_.f[0], contact_.f[1],
-                     contact_.normal, contact_.depth, sensor_.fx, sensor_.fy);
+      // "%llu" for the cycle, ",%.12g" per number, ",%d" per state (hal_linux/number_text.hpp:
+      // the same text as printf, faster)
+      char row[512];
+      std::size_t n = hal_linux::format_u64(row, sizeof row, cycle);
+      const auto num = [&](double v) {
+        row[n++] = ',';
+        n += hal_linux::format_g(row + n, sizeof row - n, v, 12);
+      };
+      for (const double v :
+           {t_s, state_.q[0], state_.q[1], state_.qd[0], state_.qd[1], sig.setpoint[0],
+            sig.setpoint[1], sig.actual[0], sig.actual[1], ee[0], ee[1]}) {
+        num(v);
       }
-      std::fputc('\n', gt);
+      for (std::size_t i = 0; i < 2; ++i) {
+        row[n++] = ',';
+        n += hal_linux::format_i64(row + n, sizeof row - n,
+                                   static_cast<int>(node.state_machine(i).state()));
+      }
+      if (contact_on_) {
+        for (const double v : {contact_.f[0], contact_.f[1], contact_.normal, contact_.depth,
+                               sensor_.fx, sensor_.fy}) {
+          num(v);
+        }
+      }
+      row[n++] = '\n';
+      std::fwrite(row, 1, n, gt);
     }
   }
 

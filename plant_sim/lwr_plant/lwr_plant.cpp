@@ -10,6 +10,7 @@
 #include <span>
 
 #include "drive_model.hpp"  // plant_sim/arm2_plant: torque response and encoder
+#include "hal_linux/number_text.hpp"
 #include "lwr/ft_frame.hpp"
 #include "plant/drive_node.hpp"
 
@@ -123,12 +124,16 @@ class Lwr final : public plant_process::Robot {
     }
     if (gt != nullptr) {
       char row[2048];
-      int n = std::snprintf(row, sizeof row, "%" PRIu64 ",%.12g", cycle, t_s);
+      // "%llu" and ",%.12g" (hal_linux/number_text.hpp: the same text as printf, faster)
+      int n = static_cast<int>(hal_linux::format_u64(row, sizeof row, cycle));
       auto put = [&](double v) {
-        if (n > 0 && static_cast<std::size_t>(n) < sizeof row) {
-          n += std::snprintf(row + n, sizeof row - static_cast<std::size_t>(n), ",%.12g", v);
+        if (n > 0 && static_cast<std::size_t>(n) + 32 < sizeof row) {
+          row[n++] = ',';
+          n += static_cast<int>(
+              hal_linux::format_g(row + n, sizeof row - static_cast<std::size_t>(n), v, 12));
         }
       };
+      put(t_s);
       for (int i = 0; i < kJoints; ++i) put(state_.q(i));
       for (int i = 0; i < kJoints; ++i) put(state_.qd(i));
       for (std::size_t i = 0; i < kAxes; ++i) put(setpoint[i]);

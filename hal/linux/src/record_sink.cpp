@@ -1,5 +1,7 @@
 #include "hal_linux/record_sink.hpp"
 
+#include "hal_linux/number_text.hpp"
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -125,13 +127,11 @@ void CsvRecordSink::append(Table& t, const char* text, std::size_t len) {
 }
 
 std::size_t CsvRecordSink::format_value(double v, char* buf) {
-  int n = 0;
+  // "%lld" for whole numbers, else "%.9g" (the same text as printf, hal_linux/number_text.hpp)
   if (std::isfinite(v) && v == std::nearbyint(v) && std::fabs(v) < 1e15) {
-    n = std::snprintf(buf, 32, "%lld", static_cast<long long>(v));
-  } else {
-    n = std::snprintf(buf, 32, "%.9g", v);
+    return format_i64(buf, 32, static_cast<std::int64_t>(v));
   }
-  return n < 0 ? 0U : static_cast<std::size_t>(n < 32 ? n : 31);
+  return format_g(buf, 32, v, 9);
 }
 
 void CsvRecordSink::row(int table, std::span<const double> values) {

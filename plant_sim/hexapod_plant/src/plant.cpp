@@ -9,6 +9,7 @@
 #include <random>
 #include <span>
 
+#include "hal_linux/number_text.hpp"
 #include "hexapod_plant/drive_model.hpp"
 #include "plant/drive_node.hpp"
 #include "protocol/canopen.hpp"
@@ -41,16 +42,20 @@ const std::string& header() {
 /// Appends numbers to a fixed buffer (one ground-truth row, no allocation).
 class Row {
  public:
+  // printf's "%.12g", "%llu" and ",%d" (hal_linux/number_text.hpp: the same text, faster)
   void num(double v) {
     if (n_ + 32 >= sizeof buf_) return;
-    n_ += static_cast<std::size_t>(
-        std::snprintf(buf_ + n_, sizeof buf_ - n_, n_ == 0 ? "%.12g" : ",%.12g", v));
+    if (n_ != 0) buf_[n_++] = ',';
+    n_ += hal_linux::format_g(buf_ + n_, sizeof buf_ - n_, v, 12);
   }
   void u64(std::uint64_t v) {
-    n_ += static_cast<std::size_t>(std::snprintf(buf_ + n_, sizeof buf_ - n_, "%" PRIu64, v));
+    if (n_ + 24 >= sizeof buf_) return;
+    n_ += hal_linux::format_u64(buf_ + n_, sizeof buf_ - n_, v);
   }
   void integer(int v) {
-    n_ += static_cast<std::size_t>(std::snprintf(buf_ + n_, sizeof buf_ - n_, ",%d", v));
+    if (n_ + 24 >= sizeof buf_) return;
+    buf_[n_++] = ',';
+    n_ += hal_linux::format_i64(buf_ + n_, sizeof buf_ - n_, v);
   }
   void write(std::FILE* f) {
     buf_[n_++] = '\n';
