@@ -4,6 +4,22 @@ mc_add_gtest(NAME hexapod_plant_mechanics_test
   LIBS hexapod_mechanics
   LABELS unit plant)
 
+# Test-only copy of the mechanics as first written: the reference the library must reproduce bit
+# for bit (mechanics_bitexact_test) and the baseline of its benchmark. Optimised like the library.
+add_library(hexapod_mechanics_reference STATIC mechanics_reference.cpp)
+target_include_directories(hexapod_mechanics_reference PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(hexapod_mechanics_reference PUBLIC Eigen3::Eigen PRIVATE mc_warnings)
+target_compile_options(hexapod_mechanics_reference PRIVATE $<$<CONFIG:Debug>:-O2>)
+
+mc_add_gtest(NAME hexapod_plant_mechanics_bitexact_test
+  SOURCES mechanics_bitexact_test.cpp
+  LIBS hexapod_mechanics hexapod_mechanics_reference
+  LABELS unit plant)
+
+# acceleration() and step_rk4 of the library beside the reference (Google Benchmark).
+mc_add_benchmark(NAME bench_hexapod_mechanics SOURCES bench_hexapod_mechanics.cpp
+  LIBS hexapod_mechanics hexapod_mechanics_reference)
+
 # The hexapod-plant process against a scripted controller (fork/exec, user-space bus).
 mc_add_gtest(NAME hexapod_plant_process_test
   SOURCES plant_process_test.cpp
