@@ -26,6 +26,106 @@ Mat3 axisymmetric(double it, double ia, const Vec3& u) {
   return it * (Mat3::Identity() - u * u.transpose()) + ia * (u * u.transpose());
 }
 
+// The strut rates run once per strut and twist, nine twists per dynamics(): they are computed for
+// the six struts at once, one lane of an Eigen array per strut (SIMD). Every lane does the
+// operations of the scalar formulas in their order (Eigen's 3-vector dot product sums
+// (x0 y0 + x1 y1) + x2 y2, the cross product is Eigen's), so the results are those of the scalar
+// code bit for bit; tests/hexapod_plant/mechanics_bitexact_test.cpp checks it.
+using Lanes = Eigen::Array<double, kStruts, 1>;
+using Lanes3 = std::array<Lanes, 3>;  ///< x, y, z of a vector per strut
+
+/// What the rates read from the pose, per strut.
+struct StrutLanes {
+  Vec3 com_p;
+  Lanes3 s, u, e_r, a, c;
+  Lanes length;
+  Lanes wr, wz;    ///< u.e_r, u.e_z: cos(beta) (sin(alpha), cos(alpha))
+  Lanes cb2;       ///< cos(beta)^2
+  Lanes sqrt_cb2;  ///< cos(beta)
+};
+
+StrutLanes strut_lanes(const PoseKinematics& k) {
+  StrutLanes l;
+  l.com_p = k.com_p;
+  const Vec3 ez = Vec3::UnitZ();
+  for (std::size_t j = 0; j < static_cast<std::size_t>(kStruts); ++j) {
+    const auto ji = static_cast<Eigen::Index>(j);
+    for (std::size_t i = 0; i < 3; ++i) {
+      const auto ii = static_cast<Eigen::Index>(i);
+      l.s[i][ji] = k.s[j][ii];
+      l.u[i][ji] = k.u[j][ii];
+      l.e_r[i][ji] = k.e_r[j][ii];
+      l.a[i][ji] = k.a[j][ii];
+      l.c[i][ji] = k.c[j][ii];
+    }
+    l.length[ji] = k.length[ji];
+    l.wr[ji] = k.u[j].dot(k.e_r[j]);
+    l.wz[ji] = k.u[j].dot(ez);
+  }
+  l.cb2 = l.wr * l.wr + l.wz * l.wz;
+  l.sqrt_cb2 = l.cb2.sqrt();
+  return l;
+}
+
+/// Rates of the struts' bodies and joints for the twist v, per strut.
+struct StrutRates {
+  Vec3 v_platform;            ///< platform CoM velocity
+  Lanes3 v_stator, v_slider;  ///< CoM velocities
+  Lanes3 w;                   ///< angular velocity of stator and slider
+  Lanes length_rate, alpha_rate, beta_rate;
+};
+
+/// Eigen's x.dot(y) for 3-vectors given per lane.
+Lanes dot(const Lanes3& x, const Lanes3& y) { return (x[0] * y[0] + x[1] * y[1]) + x[2] * y[2]; }
+
+StrutRates strut_rates(const StrutLanes& l, const Vec6& v, const MassModel& m) {
+  StrutRates out;
+  const Vec3 rd = v.head<3>();
+  const Vec3 w = v.tail<3>();
+  out.v_platform = rd + w.cross(l.com_p);
+  // Platform joint velocities pd = rd + w x s.
+  const Lanes3 pd{rd.x() + (w.y() * l.s[2] - w.z() * l.s[1]),
+                  rd.y() + (w.z() * l.s[0] - w.x() * l.s[2]),
+                  rd.z() + (w.x() * l.s[1] - w.y() * l.s[0])};
+  const Lanes Ld = dot(l.u, pd);
+  const Lanes3 ud{(pd[0] - Ld * l.u[0]) / l.length, (pd[1] - Ld * l.u[1]) / l.length,
+                  (pd[2] - Ld * l.u[2]) / l.length};
+  // ud.e_z as the dot product with (0, 0, 1) (it keeps the signs of zeros).
+  const Lanes ud_ez = (ud[0] * 0.0 + ud[1] * 0.0) + ud[2] * 1.0;
+  const Lanes alpha_d = (l.wz * dot(ud, l.e_r) - l.wr * ud_ez) / l.cb2;
+  const Lanes beta_d = -dot(ud, l.a) / l.sqrt_cb2;
+  for (std::size_t i = 0; i < 3; ++i) {
+    out.w[i] = alpha_d * l.a[i] + beta_d * l.c[i];
+    out.v_stator[i] = m.stator_com * ud[i];
+    out.v_slider[i] = pd[i] - m.slider_com * ud[i];
+  }
+  out.length_rate = Ld;
+  out.alpha_rate = alpha_d;
+  out.beta_rate = beta_d;
+  return out;
+}
+
+Vec3 strut_vector(const Lanes3& x, std::size_t j) {
+  const auto ji = static_cast<Eigen::Index>(j);
+  return {x[0][ji], x[1][ji], x[2][ji]};
+}
+
+BodyVelocities body_velocities(const StrutRates& r, const Vec6& v) {
+  BodyVelocities out;
+  out.v[0] = r.v_platform;
+  out.w[0] = v.tail<3>();
+  for (std::size_t j = 0; j < static_cast<std::size_t>(kStruts); ++j) {
+    out.v[1 + 2 * j] = strut_vector(r.v_stator, j);
+    out.w[1 + 2 * j] = strut_vector(r.w, j);
+    out.v[2 + 2 * j] = strut_vector(r.v_slider, j);
+    out.w[2 + 2 * j] = out.w[1 + 2 * j];
+  }
+  out.length_rate = r.length_rate.matrix();
+  out.alpha_rate = r.alpha_rate.matrix();
+  out.beta_rate = r.beta_rate.matrix();
+  return out;
+}
+
 }  // namespace
 
 Mat3 rotation_zyx(double yaw, double pitch, double roll) {
@@ -44,21 +144,23 @@ Vec3 zyx_from_rotation(const Mat3& R) {
 
 Hexapod::Hexapod(const Params& p) : p_(p) {
   const Geometry& g = p_.geometry;
-  for (int j = 0; j < kStruts; ++j) {
-    const double bj = g.b_angle_deg[static_cast<std::size_t>(j)] * kDeg;
-    const double pj = g.p_angle_deg[static_cast<std::size_t>(j)] * kDeg;
-    b_[static_cast<std::size_t>(j)] = Vec3(g.r_b * std::cos(bj), g.r_b * std::sin(bj), 0.0);
-    pp_[static_cast<std::size_t>(j)] = Vec3(g.r_p * std::cos(pj), g.r_p * std::sin(pj), 0.0);
+  for (std::size_t j = 0; j < static_cast<std::size_t>(kStruts); ++j) {
+    const double bj = g.b_angle_deg[j] * kDeg;
+    const double pj = g.p_angle_deg[j] * kDeg;
+    b_[j] = Vec3(g.r_b * std::cos(bj), g.r_b * std::sin(bj), 0.0);
+    pp_[j] = Vec3(g.r_p * std::cos(pj), g.r_p * std::sin(pj), 0.0);
+    a_[j] = Vec3(-std::sin(bj), std::cos(bj), 0.0);
+    e_r_[j] = Vec3(std::cos(bj), std::sin(bj), 0.0);
   }
 }
 
-PoseKinematics Hexapod::kinematics(const Mat3& R, const Vec3& r) const {
-  PoseKinematics k;
+void Hexapod::pose_kinematics(const Mat3& R, const Vec3& r, bool complete,
+                              PoseKinematics& k) const {
   k.R = R;
   k.r = r;
   const MassModel& m = p_.mass;
   k.com_p = R * m.com_p;
-  k.inertia_p = R * m.inertia_p.asDiagonal() * R.transpose();
+  if (complete) k.inertia_p = R * m.inertia_p.asDiagonal() * R.transpose();
   const Vec3 ez = Vec3::UnitZ();
   for (std::size_t j = 0; j < static_cast<std::size_t>(kStruts); ++j) {
     const auto ji = static_cast<Eigen::Index>(j);
@@ -67,72 +169,62 @@ PoseKinematics Hexapod::kinematics(const Mat3& R, const Vec3& r) const {
     const Vec3 d = r + k.s[j] - b_[j];
     k.length[ji] = d.norm();
     k.u[j] = d / k.length[ji];
-    const double bj = p_.geometry.b_angle_deg[j] * kDeg;
-    k.a[j] = Vec3(-std::sin(bj), std::cos(bj), 0.0);
-    k.e_r[j] = Vec3(std::cos(bj), std::sin(bj), 0.0);
+    k.a[j] = a_[j];
+    k.e_r[j] = e_r_[j];
     // u = cos(beta) (cos(alpha) e_z + sin(alpha) e_r) - sin(beta) a  (GEOMETRY.md)
     k.alpha[ji] = std::atan2(k.u[j].dot(k.e_r[j]), k.u[j].dot(ez));
-    k.beta[ji] = -std::asin(std::clamp(k.u[j].dot(k.a[j]), -1.0, 1.0));
+    if (complete) k.beta[ji] = -std::asin(std::clamp(k.u[j].dot(k.a[j]), -1.0, 1.0));
     k.c[j] = std::cos(k.alpha[ji]) * k.e_r[j] - std::sin(k.alpha[ji]) * ez;
   }
+}
+
+PoseKinematics Hexapod::kinematics(const Mat3& R, const Vec3& r) const {
+  PoseKinematics k;
+  pose_kinematics(R, r, true, k);
   return k;
 }
 
 BodyVelocities Hexapod::velocities(const PoseKinematics& k, const Vec6& v) const {
-  BodyVelocities out;
-  const Vec3 rd = v.head<3>();
-  const Vec3 w = v.tail<3>();
-  out.v[0] = rd + w.cross(k.com_p);
-  out.w[0] = w;
-  const Vec3 ez = Vec3::UnitZ();
-  const MassModel& m = p_.mass;
-  for (std::size_t j = 0; j < static_cast<std::size_t>(kStruts); ++j) {
-    const auto ji = static_cast<Eigen::Index>(j);
-    const Vec3 pd = rd + w.cross(k.s[j]);  // platform joint velocity
-    const double L = k.length[ji];
-    const double Ld = k.u[j].dot(pd);
-    const Vec3 ud = (pd - Ld * k.u[j]) / L;
-    const double wr = k.u[j].dot(k.e_r[j]);
-    const double wz = k.u[j].dot(ez);
-    const double cb2 = wr * wr + wz * wz;  // cos(beta)^2
-    const double alpha_d = (wz * ud.dot(k.e_r[j]) - wr * ud.dot(ez)) / cb2;
-    const double beta_d = -ud.dot(k.a[j]) / std::sqrt(cb2);
-    const Vec3 ws = alpha_d * k.a[j] + beta_d * k.c[j];
-    out.length_rate[ji] = Ld;
-    out.alpha_rate[ji] = alpha_d;
-    out.beta_rate[ji] = beta_d;
-    out.v[1 + 2 * j] = m.stator_com * ud;
-    out.w[1 + 2 * j] = ws;
-    out.v[2 + 2 * j] = pd - m.slider_com * ud;
-    out.w[2 + 2 * j] = ws;
-  }
-  return out;
+  return body_velocities(strut_rates(strut_lanes(k), v, p_.mass), v);
 }
 
 Dynamics Hexapod::dynamics(const Mat3& R, const Vec3& r, const Vec6& v) const {
   Dynamics d;
-  const PoseKinematics k = kinematics(R, r);
-  d.vel = velocities(k, v);
+  const MassModel& m = p_.mass;
+  PoseKinematics k;
+  pose_kinematics(R, r, true, k);
+  const StrutLanes lk = strut_lanes(k);
+  d.vel = body_velocities(strut_rates(lk, v, m), v);
   // Body Jacobians from unit twists (everything is linear in the twist).
-  std::array<Eigen::Matrix<double, 6, 6>, kBodies> J;
+  std::array<Mat6, kBodies> J;
   for (int i = 0; i < 6; ++i) {
-    const BodyVelocities e = velocities(k, Vec6::Unit(i));
-    for (std::size_t b = 0; b < static_cast<std::size_t>(kBodies); ++b) {
-      J[b].block<3, 1>(0, i) = e.v[b];
-      J[b].block<3, 1>(3, i) = e.w[b];
+    const Vec6 ei = Vec6::Unit(i);
+    const StrutRates e = strut_rates(lk, ei, m);
+    J[0].block<3, 1>(0, i) = e.v_platform;
+    J[0].block<3, 1>(3, i) = ei.tail<3>();
+    for (std::size_t j = 0; j < static_cast<std::size_t>(kStruts); ++j) {
+      const auto ji = static_cast<Eigen::Index>(j);
+      for (std::size_t c = 0; c < 3; ++c) {
+        const auto ci = static_cast<Eigen::Index>(c);
+        J[1 + 2 * j](ci, i) = e.v_stator[c][ji];
+        J[1 + 2 * j](3 + ci, i) = e.w[c][ji];
+        J[2 + 2 * j](ci, i) = e.v_slider[c][ji];
+        J[2 + 2 * j](3 + ci, i) = e.w[c][ji];
+      }
     }
-    d.Jq.col(i) = e.length_rate;
-    d.Ja.col(i) = e.alpha_rate;
-    d.Jb.col(i) = e.beta_rate;
+    d.Jq.col(i) = e.length_rate.matrix();
+    d.Ja.col(i) = e.alpha_rate.matrix();
+    d.Jb.col(i) = e.beta_rate.matrix();
   }
   // Bias accelerations (dJ_b/dt) v along the constant-twist motion.
   const Vec3 w = v.tail<3>();
   const double hs = kBiasStep;
-  const PoseKinematics kp = kinematics(rotation_of(w * hs) * R, r + hs * v.head<3>());
-  const PoseKinematics km = kinematics(rotation_of(-w * hs) * R, r - hs * v.head<3>());
-  const BodyVelocities vp = velocities(kp, v);
-  const BodyVelocities vm = velocities(km, v);
-  const MassModel& m = p_.mass;
+  PoseKinematics kp;
+  PoseKinematics km;
+  pose_kinematics(rotation_of(w * hs) * R, r + hs * v.head<3>(), false, kp);
+  pose_kinematics(rotation_of(-w * hs) * R, r - hs * v.head<3>(), false, km);
+  const BodyVelocities vp = body_velocities(strut_rates(strut_lanes(kp), v, m), v);
+  const BodyVelocities vm = body_velocities(strut_rates(strut_lanes(km), v, m), v);
   const Vec3 g(0.0, 0.0, -p_.gravity);
   for (std::size_t b = 0; b < static_cast<std::size_t>(kBodies); ++b) {
     double mass = 0.0;

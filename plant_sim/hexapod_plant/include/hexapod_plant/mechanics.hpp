@@ -149,9 +149,14 @@ class Hexapod {
                          int max_iter = 30) const;
 
  private:
+  /// kinematics(); without `complete` only what velocities() reads (no beta, no inertia_p).
+  void pose_kinematics(const Mat3& R, const Vec3& r, bool complete, PoseKinematics& k) const;
+
   Params p_;
-  std::array<Vec3, kStruts> b_{};   ///< base joints in B
-  std::array<Vec3, kStruts> pp_{};  ///< platform joints in P
+  std::array<Vec3, kStruts> b_{};    ///< base joints in B
+  std::array<Vec3, kStruts> pp_{};   ///< platform joints in P
+  std::array<Vec3, kStruts> a_{};    ///< alpha axes (constant)
+  std::array<Vec3, kStruts> e_r_{};  ///< radial base directions (constant)
 };
 
 /// Plant state: platform position, orientation (unit quaternion, P in B) and twist.
