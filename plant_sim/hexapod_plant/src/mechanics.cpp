@@ -223,24 +223,38 @@ Dynamics Hexapod::dynamics(const Mat3& R, const Vec3& r, const Vec6& v) const {
   PoseKinematics km;
   pose_kinematics(rotation_of(w * hs) * R, r + hs * v.head<3>(), false, kp);
   pose_kinematics(rotation_of(-w * hs) * R, r - hs * v.head<3>(), false, km);
-  const BodyVelocities vp = body_velocities(strut_rates(strut_lanes(kp), v, m), v);
-  const BodyVelocities vm = body_velocities(strut_rates(strut_lanes(km), v, m), v);
+  const StrutRates vp = strut_rates(strut_lanes(kp), v, m);
+  const StrutRates vm = strut_rates(strut_lanes(km), v, m);
+  const Vec3 bias_v_platform = (vp.v_platform - vm.v_platform) / (2.0 * hs);
+  const Vec3 bias_w_platform = (w - w) / (2.0 * hs);
+  Lanes3 bias_v_stator;
+  Lanes3 bias_v_slider;
+  Lanes3 bias_w_strut;
+  for (std::size_t c = 0; c < 3; ++c) {
+    bias_v_stator[c] = (vp.v_stator[c] - vm.v_stator[c]) / (2.0 * hs);
+    bias_v_slider[c] = (vp.v_slider[c] - vm.v_slider[c]) / (2.0 * hs);
+    bias_w_strut[c] = (vp.w[c] - vm.w[c]) / (2.0 * hs);
+  }
   const Vec3 g(0.0, 0.0, -p_.gravity);
   for (std::size_t b = 0; b < static_cast<std::size_t>(kBodies); ++b) {
     double mass = 0.0;
     Mat3 I;
+    Vec3 bias_v;
+    Vec3 bias_w;
     if (b == 0) {
       mass = m.m_p;
       I = k.inertia_p;
+      bias_v = bias_v_platform;
+      bias_w = bias_w_platform;
     } else {
       const std::size_t j = (b - 1) / 2;
       const bool stator = (b - 1) % 2 == 0;
       mass = stator ? m.m_stator : m.m_slider;
       I = stator ? axisymmetric(m.stator_it, m.stator_ia, k.u[j])
                  : axisymmetric(m.slider_it, m.slider_ia, k.u[j]);
+      bias_v = strut_vector(stator ? bias_v_stator : bias_v_slider, j);
+      bias_w = strut_vector(bias_w_strut, j);
     }
-    const Vec3 bias_v = (vp.v[b] - vm.v[b]) / (2.0 * hs);
-    const Vec3 bias_w = (vp.w[b] - vm.w[b]) / (2.0 * hs);
     const Vec3 wb = d.vel.w[b];
     Eigen::Matrix<double, 6, 1> f;
     f.head<3>() = mass * (bias_v - g);
