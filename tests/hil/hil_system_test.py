@@ -216,6 +216,28 @@ def case_run_arm2_track(ctx):
     c = s["cycle_compute_us"]
     check(all(finite(c[k]) for k in c) and c["p50"] <= c["p99"] <= c["p999"] <= c["max"],
           "compute percentiles finite and ordered: %s" % c)
+    # lockstep: the budget's measure is the thread's CPU time, the wall clock beside it
+    check(s.get("cycle_compute_basis") == "thread CPU time", "lockstep compute on CPU time")
+    check(s.get("cycle_compute_cpu_us") == c, "cycle_compute_us is the CPU-time measure")
+    cw = s.get("cycle_compute_wall_us") or {}
+    check(all(finite(cw.get(k)) for k in ("p50", "p99", "p999", "max", "mean")) and
+          cw["p50"] <= cw["p99"] <= cw["p999"] <= cw["max"], "wall-clock compute beside it: %s"
+          % cw)
+    # speed: simulated over cycling wall time, and where a cycle's wall time went
+    rf, bound, w = s.get("realtime_factor"), s.get("realtime_factor_bound"), s.get("cycle_wall_us")
+    check(finite(rf) and rf > 0 and finite(bound) and bound >= rf,
+          "realtime_factor %s, at most its bound %s" % (rf, bound))
+    if isinstance(w, dict) and finite(rf):
+        parts = sum(w[k] for k in ("plant_integrate", "plant_sample", "plant_bus",
+                                   "waiting_for_firmware"))
+        check(finite(w["total"]) and 0.9 * w["total"] <= parts <= w["total"] * 1.001 + 0.05,
+              "the phases add up to the cycle's wall time: %.2f of %.2f us" % (parts, w["total"]))
+        check(abs(rf * w["total"] - 1e3) <= 0.02 * 1e3, "realtime_factor = period / wall per cycle"
+              " (%.3g x %.3g us)" % (rf, w["total"]))
+        check(finite(w.get("firmware_compute")) and finite(w.get("logger_cpu")),
+              "firmware compute and logger CPU per cycle reported: %s" % w)
+    for name, proc in s["processes"].items():
+        check(finite(proc.get("cpu_s")) and proc["cpu_s"] >= 0, "%s cpu_s reported" % name)
 
     fh, fw = read_csv(os.path.join(out, "firmware.csv"))
     ph, pl = read_csv(os.path.join(out, "plant.csv"))
@@ -415,6 +437,9 @@ def case_realtime_run(ctx):
           % s.get("realtime_priority"))
     with open(os.path.join(out, "summary.txt")) as f:
         check("jitter" in f.read(), "summary.txt shows the wake-up jitter")
+    check(s.get("cycle_compute_basis") == "wall clock", "real time: the budget on the wall clock")
+    check(s.get("cycle_compute_wall_us") == c, "cycle_compute_us is the wall-clock measure")
+    check(s.get("realtime_factor") is None, "no lockstep speed figures in real time")
 
 
 def _decoded_commands(ctx, out):
