@@ -5,6 +5,7 @@ mc_add_gtest(NAME phri_tests
     quaternion_test.cpp
     lwr4_model_test.cpp
     phri_tasks_test.cpp
+    nearest_pose_1d_test.cpp
     virtual_constraint_test.cpp
   LIBS fw_virtual_constraint fw_phri_tasks fw_model_lwr4 fw_math
   LABELS unit control phri

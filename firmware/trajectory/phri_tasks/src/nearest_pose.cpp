@@ -219,6 +219,180 @@ NearestPoseResultT<S> nearest_pose_lm(const TaskT<S>& task,
   return res;
 }
 
+namespace {
+
+/// One evaluated point of the 1-D search: sigma_1 = s, r and its column jr = dr/dsigma_1 =
+/// -W dx_d/dsigma_1 (the least-squares form of the metric (6)), psi = |r|^2,
+/// g = jr^T r = (1/2) dpsi/dsigma_1 and the Gauss-Newton curvature h = jr^T jr.
+template <class S>
+struct Probe1 {
+  S s = S(0);
+  math::Vec7T<S> r;
+  math::Vec7T<S> jr;
+  S f = S(0);
+  S g = S(0);
+  S h = S(0);
+};
+
+template <class S>
+void probe1(const DeviationMetricT<S>& metric, const math::PoseT<S>& x, const TaskPointT<S>& tp,
+            S s, Probe1<S>& p) {
+  p.s = s;
+  p.r = metric.residual(x, tp.pose);
+  p.jr.template head<3>() = -metric.position_weight() * tp.d_sigma.template block<3, 1>(0, 0);
+  p.jr.template tail<4>() = -metric.orientation_weight() * tp.d_sigma.template block<4, 1>(3, 0);
+  p.f = p.r.squaredNorm();
+  p.g = p.jr.dot(p.r);
+  p.h = p.jr.squaredNorm();
+}
+
+}  // namespace
+
+template <class S>
+NearestPoseResultT<S> nearest_pose_1d(const TaskT<S>& task,
+                                      const math::NoDeduce<DeviationMetricT<S>>& metric,
+                                      const math::NoDeduce<math::PoseT<S>>& x_in,
+                                      const math::NoDeduce<TaskParamsT<S>>& sigma_c,
+                                      const math::NoDeduce<TaskParamsT<S>>& alpha,
+                                      const NearestPoseSettings& settings,
+                                      math::NoDeduce<TaskPointT<S>>& scratch) {
+  if (task.dimension() != 1) {
+    return nearest_pose_lm<S>(task, metric, x_in, sigma_c, alpha, settings, scratch);
+  }
+  using Params = TaskParamsT<S>;
+  const SearchTolerances<S> tol = search_tolerances<S>(settings);
+  Params lo;
+  Params hi;
+  search_box<S>(task, sigma_c, alpha, lo, hi);  // (11) with the window of Section IV
+  const S box_lo = lo(0);
+  const S box_hi = hi(0);
+
+  // Two point buffers: the current point and the trial; the current one ends in scratch.
+  TaskPointT<S> spare;
+  TaskPointT<S>* pts[2] = {&scratch, &spare};
+  int ic = 0;
+  Params sigma = Params::Zero();
+  sigma(0) = std::min(std::max(sigma_c(0), box_lo), box_hi);
+  task.evaluate(sigma, *pts[ic]);
+  math::PoseT<S> x = x_in;
+  x.q = math::quat_align<S>(x_in.q, pts[ic]->pose.q);  // hemisphere of Q_d at the start
+
+  Probe1<S> cur;
+  probe1<S>(metric, x, *pts[ic], sigma(0), cur);
+  // The previous evaluated point (accepted or not) for the secant term of psi''.
+  S s_old = cur.s;
+  math::Vec7T<S> jr_old = cur.jr;
+  bool have_old = false;
+  // Bracket [a, b] of the minimiser; cur is always one of its ends. An end that is still the
+  // box bound and not evaluated ("open") may be stepped onto; past an evaluated end the search
+  // bisects.
+  S a = box_lo;
+  S b = box_hi;
+  bool a_open = true;
+  bool b_open = true;
+  S last_step = std::numeric_limits<S>::infinity();
+  bool converged = false;
+  int it = 0;
+  for (;;) {
+    // Optimality of (11) in one variable: stationary, or on a bound with psi rising inwards.
+    if (cur.f == S(0) || (cur.s <= box_lo && cur.g >= S(0)) || (cur.s >= box_hi && cur.g <= S(0)) ||
+        std::fabs(cur.g) <= tol.gradient * std::sqrt(cur.h * cur.f)) {
+      converged = true;
+      break;
+    }
+    // psi falls towards the interior of the bracket on the side g points away from.
+    if (cur.g > S(0)) {
+      b = cur.s;
+      b_open = false;
+    } else {
+      a = cur.s;
+      a_open = false;
+    }
+    const S scale = S(1) + std::fabs(cur.s);
+    if (b - a <= tol.step * scale) {
+      converged = true;
+      break;
+    }
+    if (it >= settings.max_iterations) break;
+
+    // Newton on dpsi/dsigma = 0 with psi''/2 = jr^T jr + r^T d2r/dsigma2: the second term by
+    // the structured secant r^T (jr - jr_old) / (s - s_old) (exact Gauss-Newton part, secant
+    // only for what the task's first derivative does not give); Gauss-Newton alone while no
+    // second point exists or the sum is not positive (psi not convex there).
+    S h = cur.h;
+    if (have_old && cur.s != s_old) {
+      const S hs = cur.h + cur.r.dot(cur.jr - jr_old) / (cur.s - s_old);
+      if (hs > S(0) && std::isfinite(hs)) h = hs;
+    }
+    const S newton = -cur.g / h;
+    if (std::fabs(newton) <= tol.step * scale) {
+      converged = true;  // the next step is below working precision
+      break;
+    }
+    S t = cur.s + newton;
+    if (!(t > a && t < b)) {
+      // Past the bracket: onto a box bound not tried yet (projected Newton step), else bisect.
+      if (t <= a && a_open) {
+        t = a;
+      } else if (t >= b && b_open) {
+        t = b;
+      } else {
+        t = S(0.5) * (a + b);
+      }
+    } else if (!a_open && !b_open && std::fabs(newton) > S(0.5) * last_step) {
+      t = S(0.5) * (a + b);  // Newton not halving the step inside a closed bracket
+    }
+    const S step = t - cur.s;
+    last_step = std::fabs(step);
+
+    ++it;
+    const int it_trial = 1 - ic;
+    sigma(0) = t;
+    task.evaluate(sigma, *pts[it_trial]);
+    Probe1<S> trial;
+    probe1<S>(metric, x, *pts[it_trial], t, trial);
+    if (trial.f < cur.f || std::fabs(trial.g) < std::fabs(cur.g)) {
+      // Accepted: lower psi, or a smaller slope (near the minimum psi changes by h step^2,
+      // below its rounding once the step is small - 1e-9 in double on folding phase 2, 1e-5 in
+      // float - while the slope still resolves the distance). The trial becomes the current
+      // point; its end of the bracket is set on the next pass.
+      s_old = cur.s;
+      jr_old = cur.jr;
+      cur = trial;
+      ic = it_trial;
+    } else {
+      // Neither psi nor the slope decreased along a descent direction: a minimiser lies
+      // between cur and t.
+      s_old = trial.s;
+      jr_old = trial.jr;
+      if (step > S(0)) {
+        b = t;
+        b_open = false;
+      } else {
+        a = t;
+        a_open = false;
+      }
+      if (std::fabs(step) <= tol.rejected_step * scale) {
+        converged = true;  // a rejected step at round-off size: cur is the minimum
+        break;
+      }
+    }
+    have_old = true;
+  }
+
+  if (ic != 0) scratch = spare;
+  NearestPoseResultT<S> res;
+  res.sigma = Params::Zero();
+  res.sigma(0) = cur.s;
+  res.q_aligned = math::quat_align<S>(x_in.q, scratch.pose.q);
+  x.q = res.q_aligned;
+  res.psi = metric.psi(x, scratch.pose);
+  res.iterations = it;
+  res.converged = converged;
+  res.analytic = false;
+  return res;
+}
+
 template <class S>
 NearestPoseResultT<S> nearest_pose(const TaskT<S>& task,
                                    const math::NoDeduce<DeviationMetricT<S>>& metric,
@@ -241,6 +415,9 @@ NearestPoseResultT<S> nearest_pose(const TaskT<S>& task,
       return res;
     }
   }
+  if (task.dimension() == 1) {
+    return nearest_pose_1d<S>(task, metric, x, sigma_c, alpha, settings, scratch);
+  }
   return nearest_pose_lm<S>(task, metric, x, sigma_c, alpha, settings, scratch);
 }
 
@@ -249,6 +426,9 @@ NearestPoseResultT<S> nearest_pose(const TaskT<S>& task,
   template void search_box<S>(const TaskT<S>&, const TaskParamsT<S>&, const TaskParamsT<S>&,     \
                               TaskParamsT<S>&, TaskParamsT<S>&);                                 \
   template NearestPoseResultT<S> nearest_pose_lm<S>(                                             \
+      const TaskT<S>&, const DeviationMetricT<S>&, const math::PoseT<S>&, const TaskParamsT<S>&, \
+      const TaskParamsT<S>&, const NearestPoseSettings&, TaskPointT<S>&);                        \
+  template NearestPoseResultT<S> nearest_pose_1d<S>(                                             \
       const TaskT<S>&, const DeviationMetricT<S>&, const math::PoseT<S>&, const TaskParamsT<S>&, \
       const TaskParamsT<S>&, const NearestPoseSettings&, TaskPointT<S>&);                        \
   template NearestPoseResultT<S> nearest_pose<S>(                                                \

@@ -96,8 +96,30 @@ template <class S>
     const math::NoDeduce<TaskParamsT<S>>& alpha, const NearestPoseSettings& settings,
     math::NoDeduce<TaskPointT<S>>& scratch);
 
+/// One-parameter search (task.dimension() == 1; any other task goes to nearest_pose_lm()):
+/// safeguarded Newton on dpsi/dsigma_1 = 0 over the box of search_box(). Each step is Newton's
+/// with psi''/2 = Jr^T Jr + r^T d2r/dsigma^2, the second term by a structured secant on the
+/// last two points (Gauss-Newton alone at the first step or where psi is not convex); a
+/// bracket [a, b] of the minimiser is kept from the signs of dpsi/dsigma and from trials that
+/// did not decrease psi; a Newton step past an untried box bound is projected onto it, past an
+/// evaluated end (or one that does not halve the previous step there) it is replaced by
+/// bisection. A trial becomes the current point when it lowers psi or |dpsi/dsigma| (near the
+/// minimum psi's rounding hides the decrease, the slope does not); else it closes the
+/// bracket. Converged on
+/// the tests of nearest_pose_lm() (stationarity |g| <= tol |Jr| |r|, a bound with psi rising
+/// inwards, next step or bracket below the step tolerance, a rejected step below its
+/// tolerance). Every trial point is one iteration (one task evaluation), capped by
+/// settings.max_iterations; `scratch` ends holding x_d(sigma*) and its derivative.
+template <class S>
+[[nodiscard]] NearestPoseResultT<S> nearest_pose_1d(
+    const TaskT<S>& task, const math::NoDeduce<DeviationMetricT<S>>& metric,
+    const math::NoDeduce<math::PoseT<S>>& x, const math::NoDeduce<TaskParamsT<S>>& sigma_c,
+    const math::NoDeduce<TaskParamsT<S>>& alpha, const NearestPoseSettings& settings,
+    math::NoDeduce<TaskPointT<S>>& scratch);
+
 /// The nearest desired pose: the closed form when the task has one (global over the box, the
-/// window is not needed), else nearest_pose_lm().
+/// window is not needed), else nearest_pose_1d() for a one-parameter task, else
+/// nearest_pose_lm().
 template <class S>
 [[nodiscard]] NearestPoseResultT<S> nearest_pose(const TaskT<S>& task,
                                                  const math::NoDeduce<DeviationMetricT<S>>& metric,
@@ -119,6 +141,9 @@ template <class S>
   extern template void search_box<S>(const TaskT<S>&, const TaskParamsT<S>&,                     \
                                      const TaskParamsT<S>&, TaskParamsT<S>&, TaskParamsT<S>&);   \
   extern template NearestPoseResultT<S> nearest_pose_lm<S>(                                      \
+      const TaskT<S>&, const DeviationMetricT<S>&, const math::PoseT<S>&, const TaskParamsT<S>&, \
+      const TaskParamsT<S>&, const NearestPoseSettings&, TaskPointT<S>&);                        \
+  extern template NearestPoseResultT<S> nearest_pose_1d<S>(                                      \
       const TaskT<S>&, const DeviationMetricT<S>&, const math::PoseT<S>&, const TaskParamsT<S>&, \
       const TaskParamsT<S>&, const NearestPoseSettings&, TaskPointT<S>&);                        \
   extern template NearestPoseResultT<S> nearest_pose<S>(                                         \
