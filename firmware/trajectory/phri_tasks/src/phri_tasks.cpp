@@ -292,10 +292,12 @@ CuttingArcTaskT<S>::CuttingArcTaskT(const CuttingArcParams& params) : params_(pa
   u1_ = u1.cast<S>();
   u2_ = u2.cast<S>();
   k_ = u1.cross(u2).cast<S>();
-  q_start_ = math::quat_normalized(params.q_start).cast<S>();
+  const math::Quat q_start = math::quat_normalized(params.q_start);
+  q_start_ = q_start.cast<S>();
+  dq_start_ = (math::quat_jacobian(q_start) * u1.cross(u2)).cast<S>();
   centre_ = params.centre.cast<S>();
   radius_ = static_cast<S>(params.radius);
-  turn_sign_ = static_cast<S>(params.orientation_turn_sign);
+  turn_sign_ = params.orientation_turn_sign < 0.0 ? S(-1.0) : S(1.0);
   Params lo = Params::Zero();
   Params hi = Params::Zero();
   lo(0) = static_cast<S>(params.sigma_min);
@@ -305,20 +307,23 @@ CuttingArcTaskT<S>::CuttingArcTaskT(const CuttingArcParams& params) : params_(pa
 
 template <class S>
 void CuttingArcTaskT<S>::evaluate(const Params& sigma, Point& out) const {
-  const S two_pi = S(2.0 * math::kPi);
-  const S th = two_pi * sigma(0);
-  const S c = std::cos(th);
-  const S s = std::sin(th);
+  // One sine and cosine, of the half angle a = pi sigma: the position turns by 2 a (27), the
+  // orientation's quaternion by a (28); cos 2a = 1 - 2 sin^2 a, sin 2a = 2 sin a cos a.
+  const S pi = S(math::kPi);
+  const S a = pi * sigma(0);
+  const S ca = std::cos(a);
+  const S sa = std::sin(a);
+  const S c = S(1.0) - S(2.0) * sa * sa;
+  const S s = S(2.0) * sa * ca;
   const S r = radius_;
   out.pose.p = centre_ + r * (c * u1_ + s * u2_);  // seed 004 eq. (27)
   // seed 004 eq. (28), sign derived (see the header): [cos(pi s), sign sin(pi s) k] * Q_start
-  // = Q_gc(sign 2 pi sigma; Q_start, k).
+  // = Q_gc(sign 2 pi sigma; Q_start, k) = Q_start cos a + sign sin a J_Qstart k (eq. (35)).
   const S sg = turn_sign_;
-  out.pose.q = math::great_circle<S>(sg * th, q_start_, k_);
+  out.pose.q = ca * q_start_ + (sg * sa) * dq_start_;
   out.d_sigma.setZero();
-  out.d_sigma.template block<3, 1>(0, 0) = two_pi * r * (-s * u1_ + c * u2_);
-  out.d_sigma.template block<4, 1>(3, 0) =
-      sg * two_pi * math::great_circle_derivative<S>(sg * th, q_start_, k_);
+  out.d_sigma.template block<3, 1>(0, 0) = (S(2.0) * pi * r) * (-s * u1_ + c * u2_);
+  out.d_sigma.template block<4, 1>(3, 0) = pi * (-sa * q_start_ + (sg * ca) * dq_start_);
 }
 
 // ---------------------------------------------------------------------------------------------

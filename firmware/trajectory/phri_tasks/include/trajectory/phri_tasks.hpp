@@ -303,7 +303,8 @@ struct CuttingArcParams {
   double sigma_min = 0.0;
   double sigma_max = 0.125;
   /// Sense of the orientation turn about k = v1 x v2: +1 keeps the tool perpendicular to the
-  /// sphere (derived, see CuttingArcTask); -1 is the sign as printed in (28).
+  /// sphere (derived, see CuttingArcTask); -1 is the sign as printed in (28). Only the sign of
+  /// the value is used.
   double orientation_turn_sign = 1.0;
 };
 
@@ -343,6 +344,7 @@ class CuttingArcTaskT final : public TaskT<S> {
   math::Vec3T<S> u2_;
   math::Vec3T<S> k_;
   math::QuatT<S> q_start_;
+  math::QuatT<S> dq_start_;  // J_Qstart k, the great circle's direction (35)
 };
 using CuttingArcTask = CuttingArcTaskT<double>;
 
