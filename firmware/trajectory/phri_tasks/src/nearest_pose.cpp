@@ -223,27 +223,33 @@ namespace {
 
 /// One evaluated point of the 1-D search: sigma_1 = s, r and its column jr = dr/dsigma_1 =
 /// -W dx_d/dsigma_1 (the least-squares form of the metric (6)), psi = |r|^2,
-/// g = jr^T r = (1/2) dpsi/dsigma_1 and the Gauss-Newton curvature h = jr^T jr.
+/// g = jr^T r = (1/2) dpsi/dsigma_1 and the Gauss-Newton curvature h = jr^T jr. Position and
+/// quaternion parts kept apart (a 7-vector assembled from a 3- and a 4-part is read back across
+/// the seam, which stalls the loads on x86).
 template <class S>
 struct Probe1 {
   S s = S(0);
-  math::Vec7T<S> r;
-  math::Vec7T<S> jr;
+  math::Vec3T<S> rp;
+  math::QuatT<S> rq;
+  math::Vec3T<S> jp;
+  math::QuatT<S> jq;
   S f = S(0);
   S g = S(0);
   S h = S(0);
 };
 
+/// r = W (x - x_d) as DeviationMetricT::residual, with the weights W = diag(pw I3, ow I4)
+/// computed once per search.
 template <class S>
-void probe1(const DeviationMetricT<S>& metric, const math::PoseT<S>& x, const TaskPointT<S>& tp,
-            S s, Probe1<S>& p) {
+void probe1(S pw, S ow, const math::PoseT<S>& x, const TaskPointT<S>& tp, S s, Probe1<S>& p) {
   p.s = s;
-  p.r = metric.residual(x, tp.pose);
-  p.jr.template head<3>() = -metric.position_weight() * tp.d_sigma.template block<3, 1>(0, 0);
-  p.jr.template tail<4>() = -metric.orientation_weight() * tp.d_sigma.template block<4, 1>(3, 0);
-  p.f = p.r.squaredNorm();
-  p.g = p.jr.dot(p.r);
-  p.h = p.jr.squaredNorm();
+  p.rp = pw * (x.p - tp.pose.p);
+  p.rq = ow * (x.q - tp.pose.q);
+  p.jp = -pw * tp.d_sigma.template block<3, 1>(0, 0);
+  p.jq = -ow * tp.d_sigma.template block<4, 1>(3, 0);
+  p.f = p.rp.squaredNorm() + p.rq.squaredNorm();
+  p.g = p.jp.dot(p.rp) + p.jq.dot(p.rq);
+  p.h = p.jp.squaredNorm() + p.jq.squaredNorm();
 }
 
 }  // namespace
@@ -270,18 +276,19 @@ NearestPoseResultT<S> nearest_pose_1d(const TaskT<S>& task,
   // Two point buffers: the current point and the trial; the current one ends in scratch.
   TaskPointT<S> spare;
   TaskPointT<S>* pts[2] = {&scratch, &spare};
-  int ic = 0;
-  Params sigma = Params::Zero();
-  sigma(0) = std::min(std::max(sigma_c(0), box_lo), box_hi);
-  task.evaluate(sigma, *pts[ic]);
+  const S pw = metric.position_weight();
+  const S ow = metric.orientation_weight();
+  // Stationarity without a square root: g^2 <= tol^2 |Jr|^2 |r|^2 (off when tol < 0).
+  const S gtol2 = tol.gradient >= S(0) ? tol.gradient * tol.gradient : S(-1);
   math::PoseT<S> x = x_in;
-  x.q = math::quat_align<S>(x_in.q, pts[ic]->pose.q);  // hemisphere of Q_d at the start
+  Params sigma = Params::Zero();
 
   Probe1<S> cur;
-  probe1<S>(metric, x, *pts[ic], sigma(0), cur);
+  int ic = 0;  // the buffer holding cur's point
   // The previous evaluated point (accepted or not) for the secant term of psi''.
-  S s_old = cur.s;
-  math::Vec7T<S> jr_old = cur.jr;
+  S s_old = S(0);
+  math::Vec3T<S> jp_old = math::Vec3T<S>::Zero();
+  math::QuatT<S> jq_old = math::QuatT<S>::Zero();
   bool have_old = false;
   // Bracket [a, b] of the minimiser; cur is always one of its ends. An end that is still the
   // box bound and not evaluated ("open") may be stepped onto; past an evaluated end the search
@@ -291,12 +298,56 @@ NearestPoseResultT<S> nearest_pose_1d(const TaskT<S>& task,
   bool a_open = true;
   bool b_open = true;
   S last_step = std::numeric_limits<S>::infinity();
+  S step = S(0);
   bool converged = false;
-  int it = 0;
+  int it = -1;  // trial points; the start (sigma_c clamped into the box) is not one
+  S t = std::min(std::max(sigma_c(0), box_lo), box_hi);
+  int dst = 0;
   for (;;) {
+    // One task evaluation per pass: the start, then one trial point.
+    sigma(0) = t;
+    task.evaluate(sigma, *pts[dst]);
+    if (it < 0) x.q = math::quat_align<S>(x_in.q, pts[dst]->pose.q);  // Q_d's hemisphere
+    Probe1<S> trial;
+    probe1<S>(pw, ow, x, *pts[dst], t, trial);
+    if (it < 0) {
+      cur = trial;
+    } else if (trial.f < cur.f || std::fabs(trial.g) < std::fabs(cur.g)) {
+      // Accepted: lower psi, or a smaller slope (near the minimum psi changes by h step^2,
+      // below its rounding once the step is small - 1e-9 in double on folding phase 2, 1e-5 in
+      // float - while the slope still resolves the distance). The trial becomes the current
+      // point; its end of the bracket is set below.
+      s_old = cur.s;
+      jp_old = cur.jp;
+      jq_old = cur.jq;
+      cur = trial;
+      ic = dst;
+      have_old = true;
+    } else {
+      // Neither psi nor the slope decreased along a descent direction: a minimiser lies
+      // between cur and t.
+      s_old = trial.s;
+      jp_old = trial.jp;
+      jq_old = trial.jq;
+      have_old = true;
+      if (step > S(0)) {
+        b = t;
+        b_open = false;
+      } else {
+        a = t;
+        a_open = false;
+      }
+      if (std::fabs(step) <= tol.rejected_step * (S(1) + std::fabs(cur.s))) {
+        converged = true;  // a rejected step at round-off size: cur is the minimum
+        ++it;
+        break;
+      }
+    }
+    ++it;
+
     // Optimality of (11) in one variable: stationary, or on a bound with psi rising inwards.
     if (cur.f == S(0) || (cur.s <= box_lo && cur.g >= S(0)) || (cur.s >= box_hi && cur.g <= S(0)) ||
-        std::fabs(cur.g) <= tol.gradient * std::sqrt(cur.h * cur.f)) {
+        cur.g * cur.g <= gtol2 * cur.h * cur.f) {
       converged = true;
       break;
     }
@@ -321,7 +372,8 @@ NearestPoseResultT<S> nearest_pose_1d(const TaskT<S>& task,
     // second point exists or the sum is not positive (psi not convex there).
     S h = cur.h;
     if (have_old && cur.s != s_old) {
-      const S hs = cur.h + cur.r.dot(cur.jr - jr_old) / (cur.s - s_old);
+      const S hs =
+          cur.h + (cur.rp.dot(cur.jp - jp_old) + cur.rq.dot(cur.jq - jq_old)) / (cur.s - s_old);
       if (hs > S(0) && std::isfinite(hs)) h = hs;
     }
     const S newton = -cur.g / h;
@@ -329,7 +381,7 @@ NearestPoseResultT<S> nearest_pose_1d(const TaskT<S>& task,
       converged = true;  // the next step is below working precision
       break;
     }
-    S t = cur.s + newton;
+    t = cur.s + newton;
     if (!(t > a && t < b)) {
       // Past the bracket: onto a box bound not tried yet (projected Newton step), else bisect.
       if (t <= a && a_open) {
@@ -342,42 +394,9 @@ NearestPoseResultT<S> nearest_pose_1d(const TaskT<S>& task,
     } else if (!a_open && !b_open && std::fabs(newton) > S(0.5) * last_step) {
       t = S(0.5) * (a + b);  // Newton not halving the step inside a closed bracket
     }
-    const S step = t - cur.s;
+    step = t - cur.s;
     last_step = std::fabs(step);
-
-    ++it;
-    const int it_trial = 1 - ic;
-    sigma(0) = t;
-    task.evaluate(sigma, *pts[it_trial]);
-    Probe1<S> trial;
-    probe1<S>(metric, x, *pts[it_trial], t, trial);
-    if (trial.f < cur.f || std::fabs(trial.g) < std::fabs(cur.g)) {
-      // Accepted: lower psi, or a smaller slope (near the minimum psi changes by h step^2,
-      // below its rounding once the step is small - 1e-9 in double on folding phase 2, 1e-5 in
-      // float - while the slope still resolves the distance). The trial becomes the current
-      // point; its end of the bracket is set on the next pass.
-      s_old = cur.s;
-      jr_old = cur.jr;
-      cur = trial;
-      ic = it_trial;
-    } else {
-      // Neither psi nor the slope decreased along a descent direction: a minimiser lies
-      // between cur and t.
-      s_old = trial.s;
-      jr_old = trial.jr;
-      if (step > S(0)) {
-        b = t;
-        b_open = false;
-      } else {
-        a = t;
-        a_open = false;
-      }
-      if (std::fabs(step) <= tol.rejected_step * scale) {
-        converged = true;  // a rejected step at round-off size: cur is the minimum
-        break;
-      }
-    }
-    have_old = true;
+    dst = 1 - ic;
   }
 
   if (ic != 0) scratch = spare;
