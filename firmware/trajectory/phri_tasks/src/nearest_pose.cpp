@@ -267,11 +267,13 @@ NearestPoseResultT<S> nearest_pose_1d(const TaskT<S>& task,
   }
   using Params = TaskParamsT<S>;
   const SearchTolerances<S> tol = search_tolerances<S>(settings);
-  Params lo;
-  Params hi;
-  search_box<S>(task, sigma_c, alpha, lo, hi);  // (11) with the window of Section IV
-  const S box_lo = lo(0);
-  const S box_hi = hi(0);
+  // The box of (11) with the window of Section IV, as search_box() for the one parameter.
+  S box_lo = std::max(task.lower()(0), sigma_c(0) - alpha(0));
+  S box_hi = std::min(task.upper()(0), sigma_c(0) + alpha(0));
+  if (box_lo > box_hi) {
+    box_lo = sigma_c(0) < task.lower()(0) ? task.lower()(0) : task.upper()(0);
+    box_hi = box_lo;
+  }
 
   // Two point buffers: the current point and the trial; the current one ends in scratch.
   TaskPointT<S> spare;
