@@ -3,25 +3,33 @@
 //    nearest-pose search, the law) on the cutting arc (LM search), folding phase 1 (closed form)
 //    and folding phase 2 (LM search), and of the baselines;
 //  - the nearest-pose search alone on the problems met along those runs, with this project's
-//    bounded LM and, when configured with -DMC_BENCH_WITH_DLIB=ON (libdlib-dev installed),
-//    dlib's box-constrained solver (find_min_box_constrained, BFGS) on the same objective
-//    psi(sigma) and window: with the seed's stop setting (gradient norm 1e-19, 120 iterations)
-//    and with a tolerance comparable to ours. After the benchmarks the ratio dlib / ours is
-//    printed with the accuracy.
+//    bounded LM and its one-parameter search (nearest_pose_1d, what nearest_pose runs on both
+//    one-parameter tasks) and, when configured with -DMC_BENCH_WITH_DLIB=ON (libdlib-dev
+//    installed), dlib's box-constrained solver (find_min_box_constrained, BFGS) on the same
+//    objective psi(sigma) and window: with the seed's stop setting (gradient norm 1e-19, 120
+//    iterations) and with a tolerance comparable to ours; and, against the one-parameter search,
+//    dlib's L-BFGS (find_min_box_constrained, lbfgs_search_strategy) and its derivative-free
+//    find_min_single_variable, both on sigma scaled so that psi'' is about 1 and on
+//    psi = |r|^2, with the fastest of a sweep of stop settings that meets the accuracy asked of
+//    ours (5e-9 in sigma). After the benchmarks the ratios dlib / ours are printed with the
+//    accuracy of each against a reference converged to the last bit
+//    (tests/phri/nearest_reference.hpp); times are this thread's CPU time, the median of 7
+//    passes over the problem set.
 // The arm follows each task with a human-like wobble (a few mm, a degree or two), from a
 // damped-least-squares IK made at start-up (not timed).
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <vector>
 
 #include "control/phri_baselines.hpp"
 #include "control/virtual_constraint.hpp"
 #include "models/lwr4.hpp"
+#include "nearest_reference.hpp"
 #include "trajectory/nearest_pose.hpp"
 #include "trajectory/phri_tasks.hpp"
 
@@ -288,6 +296,54 @@ void BM_NearestLm_FixedIterations(benchmark::State& state) {
 }
 BENCHMARK(BM_NearestLm_FixedIterations)->Arg(1)->Arg(10)->Arg(30)->Arg(120);
 
+/// One evaluation of x_d(sigma) and its derivative (the unit of work of every search here).
+void BM_TaskEvaluate_Cutting(benchmark::State& state) {
+  Fixture& f = fixture();
+  const tp::Task& task = f.cut;
+  tp::TaskPoint pt;
+  tp::TaskParams s = tp::TaskParams::Zero();
+  long k = 0;
+  for (auto _ : state) {
+    s(0) = 1e-5 * static_cast<double>(k % 12500);
+    task.evaluate(s, pt);
+    benchmark::DoNotOptimize(pt.d_sigma.data());
+    ++k;
+  }
+}
+BENCHMARK(BM_TaskEvaluate_Cutting);
+
+/// The one-parameter search alone (nearest_pose_1d), as nearest_pose runs it on these tasks.
+void one_d_alone(benchmark::State& state, const tp::Task& task, const tp::DeviationMetric& metric,
+                 double alpha, const std::vector<Problem>& ps) {
+  const tp::TaskParams window = tp::uniform_window(task, alpha);
+  tp::TaskPoint scratch;
+  std::size_t k = 0;
+  long iterations = 0;
+  long calls = 0;
+  for (auto _ : state) {
+    const tp::NearestPoseResult r =
+        tp::nearest_pose_1d(task, metric, ps[k].x, ps[k].sigma_c, window, {}, scratch);
+    benchmark::DoNotOptimize(r.psi);
+    iterations += r.iterations;
+    ++calls;
+    if (++k == ps.size()) k = 0;
+  }
+  state.counters["iter_mean"] = static_cast<double>(iterations) / static_cast<double>(calls);
+}
+
+void BM_Nearest1d_Cutting(benchmark::State& state) {
+  Fixture& f = fixture();
+  one_d_alone(state, f.cut, tp::DeviationMetric(0.01, 5.0 * kDeg), 0.05, problem_set().cut);
+}
+BENCHMARK(BM_Nearest1d_Cutting);
+
+void BM_Nearest1d_FoldingPhase2(benchmark::State& state) {
+  Fixture& f = fixture();
+  one_d_alone(state, f.fold_arc_holder.active(), tp::DeviationMetric(0.005, 3.0 * kDeg), 0.025,
+              problem_set().arc);
+}
+BENCHMARK(BM_Nearest1d_FoldingPhase2);
+
 #if defined(MC_HAVE_DLIB)
 
 using column_vector = dlib::matrix<double, 0, 1>;
@@ -393,16 +449,23 @@ void BM_NearestDlib_FoldingPhase2_Tol(benchmark::State& state) {
 }
 BENCHMARK(BM_NearestDlib_FoldingPhase2_Tol);
 
-/// Median over repetitions of the mean time per problem [ns] of `solve` over all problems.
+/// This thread's CPU time [ns]: on a shared machine the wall clock also counts the time the
+/// thread waits for a core (Google Benchmark's "CPU" column is the same clock).
+double thread_cpu_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e9 * static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec);
+}
+
+/// Median over `repeats` passes of the mean time per problem [ns] of `solve` over all problems.
 template <typename F>
-double median_ns(const std::vector<Problem>& ps, F solve) {
+double median_ns(const std::vector<Problem>& ps, F solve, int repeats = 7) {
   std::vector<double> reps;
-  for (int r = 0; r < 7; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
+  for (int r = 0; r < repeats; ++r) {
+    const double t0 = thread_cpu_ns();
     for (const Problem& p : ps) solve(p);
-    const auto t1 = std::chrono::steady_clock::now();
-    reps.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count() /
-                   static_cast<double>(ps.size()));
+    const double t1 = thread_cpu_ns();
+    reps.push_back((t1 - t0) / static_cast<double>(ps.size()));
   }
   std::sort(reps.begin(), reps.end());
   return reps[reps.size() / 2];
@@ -447,6 +510,320 @@ void print_ratio(const char* name, const tp::Task& task, const tp::DeviationMetr
       max_dpsi_tol, max_dsigma);
 }
 
+// ---- The one-parameter search against dlib's L-BFGS and single-variable minimiser ----------
+
+/// u = c sigma_1 with c = sqrt(2) |Jr| at the middle of the task's box (Jr = -W dx_d/dsigma):
+/// psi''(u) is then about 1 near a small-residual minimum, so dlib's first quasi-Newton step
+/// (identity Hessian) is a Newton step and its stop tests see O(1) gradients. One constant per
+/// task, computed once.
+double dlib_scale(const tp::Task& task, const tp::DeviationMetric& metric) {
+  tp::TaskParams mid = tp::TaskParams::Zero();
+  mid(0) = 0.5 * (task.lower()(0) + task.upper()(0));
+  tp::TaskPoint pt;
+  task.evaluate(mid, pt);
+  const double jp = metric.position_weight() * pt.d_sigma.block<3, 1>(0, 0).norm();
+  const double jo = metric.orientation_weight() * pt.d_sigma.block<4, 1>(3, 0).norm();
+  return std::sqrt(2.0 * (jp * jp + jo * jo));
+}
+
+/// One dlib configuration for the one-parameter problem.
+struct Dlib1dConfig {
+  enum Kind { kLbfgsDelta, kLbfgsGradient, kSingleVariable } kind;
+  double tol;     ///< objective delta, gradient norm (in u) or find_min_single_variable's eps
+  double radius;  ///< find_min_single_variable's initial search radius in u
+  long memory;    ///< L-BFGS memory
+};
+
+void describe(const Dlib1dConfig& c, char* buf, std::size_t n) {
+  switch (c.kind) {
+    case Dlib1dConfig::kLbfgsDelta:
+      std::snprintf(buf, n, "L-BFGS(%ld) box, objective delta %.0e", c.memory, c.tol);
+      break;
+    case Dlib1dConfig::kLbfgsGradient:
+      std::snprintf(buf, n, "L-BFGS(%ld) box, gradient norm %.0e", c.memory, c.tol);
+      break;
+    case Dlib1dConfig::kSingleVariable:
+      std::snprintf(buf, n, "single variable, eps %.0e, radius %.0e", c.tol, c.radius);
+      break;
+  }
+}
+
+struct Dlib1dProblem {
+  const tp::Task* task;
+  const tp::DeviationMetric* metric;
+  double c;
+  Pose x;
+  mutable tp::TaskPoint tp_;
+  mutable long evaluations = 0;
+
+  /// psi(u / c) as |r|^2 (DeviationMetric::residual: the form (6) as printed,
+  /// 1 - Q^T Q_d over m_o, carries a rounding of u / m_o = 3e-13 on folding phase 2, which
+  /// alone keeps a derivative-free search 2e-8 off in sigma) and, when wanted, dpsi/du.
+  double eval(double u, double* dpsi_du) const {
+    tp::TaskParams sg = tp::TaskParams::Zero();
+    sg(0) = u / c;
+    task->evaluate(sg, tp_);
+    ++evaluations;
+    Pose xa = x;
+    xa.q = math::quat_align(x.q, tp_.pose.q);
+    const math::Vec7 r = metric->residual(xa, tp_.pose);
+    if (dpsi_du != nullptr) {
+      *dpsi_du = -2.0 / c *
+                 (metric->position_weight() * r.head<3>().dot(tp_.d_sigma.block<3, 1>(0, 0)) +
+                  metric->orientation_weight() * r.tail<4>().dot(tp_.d_sigma.block<4, 1>(3, 0)));
+    }
+    return r.squaredNorm();
+  }
+};
+
+struct Dlib1dResult {
+  double psi;
+  double sigma;
+  long evaluations;
+  bool failed;  ///< find_min_single_variable threw (iteration limit before its eps)
+};
+
+/// dlib on psi(u / c) over the same box (task bounds and window) from the same start.
+Dlib1dResult dlib_1d(const tp::Task& task, const tp::DeviationMetric& metric, double alpha,
+                     double c, const Problem& pr, const Dlib1dConfig& cfg) {
+  tp::TaskParams lo;
+  tp::TaskParams hi;
+  tp::search_box(task, pr.sigma_c, tp::uniform_window(task, alpha), lo, hi);
+  const double u0 = c * std::min(std::max(pr.sigma_c(0), lo(0)), hi(0));
+  Dlib1dProblem p{&task, &metric, c, pr.x, {}, 0};
+  if (cfg.kind == Dlib1dConfig::kSingleVariable) {
+    double u = u0;
+    double psi = 0.0;
+    bool failed = false;
+    try {
+      psi = dlib::find_min_single_variable([&](double a) { return p.eval(a, nullptr); }, u,
+                                           c * lo(0), c * hi(0), cfg.tol, 200, cfg.radius);
+    } catch (const dlib::optimize_single_variable_failure&) {
+      failed = true;
+      psi = p.eval(u, nullptr);
+    }
+    return Dlib1dResult{psi, u / c, p.evaluations, failed};
+  }
+  column_vector u(1);
+  column_vector l(1);
+  column_vector h(1);
+  l(0) = c * lo(0);
+  h(0) = c * hi(0);
+  u(0) = u0;
+  const auto f = [&](const column_vector& a) { return p.eval(a(0), nullptr); };
+  const auto df = [&](const column_vector& a) {
+    column_vector g(1);
+    p.eval(a(0), &g(0));
+    return g;
+  };
+  const auto strategy = dlib::lbfgs_search_strategy(static_cast<unsigned long>(cfg.memory));
+  double psi = 0.0;
+  if (cfg.kind == Dlib1dConfig::kLbfgsDelta) {
+    psi = dlib::find_min_box_constrained(
+        strategy, dlib::objective_delta_stop_strategy(cfg.tol, 120), f, df, u, l, h);
+  } else {
+    psi = dlib::find_min_box_constrained(strategy, dlib::gradient_norm_stop_strategy(cfg.tol, 120),
+                                         f, df, u, l, h);
+  }
+  return Dlib1dResult{psi, u(0) / c, p.evaluations, false};
+}
+
+/// The settings of the Google Benchmark entries below: the sweep's choice on the cutting
+/// problems (print_1d_ratio sweeps again and uses its own choice).
+constexpr Dlib1dConfig kLbfgsDefault{Dlib1dConfig::kLbfgsGradient, 1e-6, 0.0, 1};
+constexpr Dlib1dConfig kSingleDefault{Dlib1dConfig::kSingleVariable, 1e-5, 1e-3, 0};
+
+void dlib_1d_alone(benchmark::State& state, const Dlib1dConfig& cfg) {
+  Fixture& f = fixture();
+  const tp::DeviationMetric metric(0.01, 5.0 * kDeg);
+  const double c = dlib_scale(f.cut, metric);
+  const std::vector<Problem>& ps = problem_set().cut;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(dlib_1d(f.cut, metric, 0.05, c, ps[k], cfg).psi);
+    if (++k == ps.size()) k = 0;
+  }
+}
+
+void BM_Nearest1dDlibLbfgs_Cutting(benchmark::State& state) { dlib_1d_alone(state, kLbfgsDefault); }
+BENCHMARK(BM_Nearest1dDlibLbfgs_Cutting);
+
+void BM_Nearest1dDlibSingleVariable_Cutting(benchmark::State& state) {
+  dlib_1d_alone(state, kSingleDefault);
+}
+BENCHMARK(BM_Nearest1dDlibSingleVariable_Cutting);
+
+struct Accuracy {
+  double max_ds = 0.0;    ///< max |sigma - sigma_ref|
+  double max_dpsi = 0.0;  ///< max psi - psi_ref
+  long evaluations = 0;
+  int max_evaluations = 0;
+  int failures = 0;
+
+  void add(double sigma, double psi, const phri_test::Reference1d& ref, long evals, bool failed) {
+    max_ds = std::max(max_ds, std::fabs(sigma - ref.sigma));
+    max_dpsi = std::max(max_dpsi, psi - ref.psi);
+    evaluations += evals;
+    max_evaluations = std::max(max_evaluations, static_cast<int>(evals));
+    if (failed) ++failures;
+  }
+};
+
+/// The accuracy asked of the one-parameter search (|dsigma| against the reference).
+constexpr double kSigmaTarget = 5e-9;
+
+struct Dlib1dChoice {
+  Dlib1dConfig cfg{};
+  Accuracy acc;
+  double ns = 0.0;
+  bool found = false;
+};
+
+/// Every configuration of `cfgs` on the problem set: accuracy, then the median time of 3
+/// passes; returns the fastest that meets kSigmaTarget with no failure (else the most
+/// accurate, flagged not found).
+Dlib1dChoice sweep(const tp::Task& task, const tp::DeviationMetric& metric, double alpha, double c,
+                   const std::vector<Problem>& ps, const std::vector<phri_test::Reference1d>& refs,
+                   const std::vector<Dlib1dConfig>& cfgs) {
+  Dlib1dChoice best;
+  Dlib1dChoice most_accurate;
+  most_accurate.acc.max_ds = 1e300;
+  for (const Dlib1dConfig& cfg : cfgs) {
+    Accuracy acc;
+    for (std::size_t i = 0; i < ps.size(); ++i) {
+      const Dlib1dResult r = dlib_1d(task, metric, alpha, c, ps[i], cfg);
+      acc.add(r.sigma, r.psi, refs[i], r.evaluations, r.failed);
+    }
+    double sink = 0.0;
+    const double ns = median_ns(
+        ps, [&](const Problem& p) { sink += dlib_1d(task, metric, alpha, c, p, cfg).psi; }, 3);
+    benchmark::DoNotOptimize(sink);
+    char buf[96];
+    describe(cfg, buf, sizeof buf);
+    const bool ok = acc.max_ds <= kSigmaTarget && acc.failures == 0;
+    std::printf("    %-44s %7.0f ns, |dsigma| max %.1e, evaluations mean %5.2f, failed %d%s\n", buf,
+                ns, acc.max_ds,
+                static_cast<double>(acc.evaluations) / static_cast<double>(ps.size()), acc.failures,
+                ok ? "" : "  (misses the accuracy)");
+    if (ok && (!best.found || ns < best.ns)) best = Dlib1dChoice{cfg, acc, ns, true};
+    if (acc.max_ds < most_accurate.acc.max_ds) most_accurate = Dlib1dChoice{cfg, acc, ns, false};
+  }
+  return best.found ? best : most_accurate;
+}
+
+/// The one-parameter search, the LM and dlib's L-BFGS and single-variable minimiser on the same
+/// problems: accuracy against the reference; dlib's stop settings swept and the fastest that
+/// meets kSigmaTarget kept; then the times of 9 interleaved passes over the set.
+void print_1d_ratio(const char* name, const tp::Task& task, const tp::DeviationMetric& metric,
+                    double alpha, const std::vector<Problem>& ps) {
+  const tp::TaskParams window = tp::uniform_window(task, alpha);
+  const double c = dlib_scale(task, metric);
+  tp::TaskPoint scratch;
+  std::vector<phri_test::Reference1d> refs;
+  refs.reserve(ps.size());
+  Accuracy ours;
+  Accuracy lm;
+  int ours_not_converged = 0;
+  int ours_max_iter = 0;
+  for (const Problem& p : ps) {
+    tp::TaskParams lo;
+    tp::TaskParams hi;
+    tp::search_box(task, p.sigma_c, window, lo, hi);
+    refs.push_back(phri_test::reference_nearest_1d(task, metric, p.x, lo(0), hi(0)));
+    const tp::NearestPoseResult r =
+        tp::nearest_pose_1d(task, metric, p.x, p.sigma_c, window, {}, scratch);
+    ours.add(r.sigma(0), r.psi, refs.back(), r.iterations + 1, false);
+    ours_max_iter = std::max(ours_max_iter, r.iterations);
+    if (!r.converged) ++ours_not_converged;
+    const tp::NearestPoseResult q =
+        tp::nearest_pose_lm(task, metric, p.x, p.sigma_c, window, {}, scratch);
+    lm.add(q.sigma(0), q.psi, refs.back(), q.iterations + 1, false);
+  }
+  std::printf("%s, one parameter (%zu problems; sigma scaled by %.1f for dlib), dlib settings:\n",
+              name, ps.size(), c);
+  std::vector<Dlib1dConfig> lbfgs_cfgs;
+  for (const long m : {1L, 5L}) {
+    for (const double d : {1e-9, 1e-10, 1e-11, 1e-12, 1e-13}) {
+      lbfgs_cfgs.push_back(Dlib1dConfig{Dlib1dConfig::kLbfgsDelta, d, 0.0, m});
+    }
+    for (const double g : {1e-4, 1e-5, 1e-6, 1e-7}) {
+      lbfgs_cfgs.push_back(Dlib1dConfig{Dlib1dConfig::kLbfgsGradient, g, 0.0, m});
+    }
+  }
+  std::vector<Dlib1dConfig> single_cfgs;
+  for (const double eps : {1e-5, 3e-6, 1e-6, 5e-7, 2e-7}) {
+    for (const double radius : {1e-3, 1e-2, 1e-1}) {
+      single_cfgs.push_back(Dlib1dConfig{Dlib1dConfig::kSingleVariable, eps, radius, 0});
+    }
+  }
+  const Dlib1dChoice lbfgs = sweep(task, metric, alpha, c, ps, refs, lbfgs_cfgs);
+  const Dlib1dChoice single = sweep(task, metric, alpha, c, ps, refs, single_cfgs);
+
+  // The four solvers' passes interleaved, 9 rounds: on a shared machine the load drifts, and
+  // it then weighs on all four alike; the ratios are the medians of the per-round ratios.
+  double sink = 0.0;
+  std::vector<double> t[4];
+  std::vector<double> ratio[3];
+  for (int round = 0; round < 9; ++round) {
+    double ns[4];
+    ns[0] = median_ns(
+        ps,
+        [&](const Problem& p) {
+          sink += tp::nearest_pose_1d(task, metric, p.x, p.sigma_c, window, {}, scratch).psi;
+        },
+        1);
+    ns[1] = median_ns(
+        ps,
+        [&](const Problem& p) {
+          sink += tp::nearest_pose_lm(task, metric, p.x, p.sigma_c, window, {}, scratch).psi;
+        },
+        1);
+    ns[2] = median_ns(
+        ps, [&](const Problem& p) { sink += dlib_1d(task, metric, alpha, c, p, lbfgs.cfg).psi; },
+        1);
+    ns[3] = median_ns(
+        ps, [&](const Problem& p) { sink += dlib_1d(task, metric, alpha, c, p, single.cfg).psi; },
+        1);
+    for (int i = 0; i < 4; ++i) t[i].push_back(ns[i]);
+    for (int i = 0; i < 3; ++i) ratio[i].push_back(ns[i + 1] / ns[0]);
+  }
+  const auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  const double t_ours = median(t[0]);
+  const double t_lm = median(t[1]);
+  const double t_lbfgs = median(t[2]);
+  const double t_single = median(t[3]);
+  const double r_lm = median(ratio[0]);
+  const double r_lbfgs = median(ratio[1]);
+  const double r_single = median(ratio[2]);
+  benchmark::DoNotOptimize(sink);
+  const double n = static_cast<double>(ps.size());
+  char lbfgs_name[96];
+  char single_name[96];
+  describe(lbfgs.cfg, lbfgs_name, sizeof lbfgs_name);
+  describe(single.cfg, single_name, sizeof single_name);
+  std::printf(
+      "  %s, medians of 9 interleaved passes (ratio: median of the per-pass ratios):\n"
+      "  nearest_pose_1d  %7.0f ns            |dsigma| max %.1e, psi - psi_ref max %.1e, "
+      "evaluations mean %.2f max %d (iterations max %d), not converged %d\n"
+      "  bounded LM       %7.0f ns = %5.1fx, |dsigma| max %.1e, psi - psi_ref max %.1e, "
+      "evaluations mean %.2f max %d\n"
+      "  dlib %-44s %7.0f ns = %5.1fx, |dsigma| max %.1e, psi - psi_ref max %.1e, evaluations "
+      "mean %.2f max %d%s\n"
+      "  dlib %-44s %7.0f ns = %5.1fx, |dsigma| max %.1e, psi - psi_ref max %.1e, evaluations "
+      "mean %.2f max %d, failed %d%s\n",
+      name, t_ours, ours.max_ds, ours.max_dpsi, static_cast<double>(ours.evaluations) / n,
+      ours.max_evaluations, ours_max_iter, ours_not_converged, t_lm, r_lm, lm.max_ds, lm.max_dpsi,
+      static_cast<double>(lm.evaluations) / n, lm.max_evaluations, lbfgs_name, t_lbfgs, r_lbfgs,
+      lbfgs.acc.max_ds, lbfgs.acc.max_dpsi, static_cast<double>(lbfgs.acc.evaluations) / n,
+      lbfgs.acc.max_evaluations, lbfgs.found ? "" : " (no setting met 5e-9: the most accurate)",
+      single_name, t_single, r_single, single.acc.max_ds, single.acc.max_dpsi,
+      static_cast<double>(single.acc.evaluations) / n, single.acc.max_evaluations,
+      single.acc.failures, single.found ? "" : " (no setting met 5e-9: the most accurate)");
+}
+
 #endif  // MC_HAVE_DLIB
 
 }  // namespace
@@ -461,6 +838,10 @@ int main(int argc, char** argv) {
   print_ratio("cutting arc", f.cut, tp::DeviationMetric(0.01, 5.0 * kDeg), 0.05, problem_set().cut);
   print_ratio("folding phase 2", f.fold_arc_holder.active(), tp::DeviationMetric(0.005, 3.0 * kDeg),
               0.025, problem_set().arc);
+  print_1d_ratio("cutting arc", f.cut, tp::DeviationMetric(0.01, 5.0 * kDeg), 0.05,
+                 problem_set().cut);
+  print_1d_ratio("folding phase 2", f.fold_arc_holder.active(),
+                 tp::DeviationMetric(0.005, 3.0 * kDeg), 0.025, problem_set().arc);
 #else
   std::printf("dlib not found: no comparison\n");
 #endif

@@ -3,9 +3,11 @@
 // sigma_c (Section IV: psi is locally convex there, and keeping sigma* in that window is what
 // Appendix B's zeta >= 0 rests on).
 //
-// Closed form where the task has one (Task::nearest_analytic); otherwise a bounded
-// Levenberg-Marquardt search on the least-squares form psi = |r(sigma)|^2 of the metric (6)
-// (DeviationMetric::residual) with an iteration cap:
+// Closed form where the task has one (Task::nearest_analytic); for a task of one parameter
+// (the cutting arc (27)-(28), folding phase 2) a safeguarded Newton search on dpsi/dsigma = 0
+// (nearest_pose_1d, below); otherwise a bounded Levenberg-Marquardt search on the
+// least-squares form psi = |r(sigma)|^2 of the metric (6) (DeviationMetric::residual) with an
+// iteration cap:
 //  - box = task bounds intersected with the window; start at sigma_c clamped into it;
 //  - each iteration solves (B + mu diag(H)) delta = -g on the free variables, H = Jr^T Jr,
 //    g = Jr^T r, B = H + S with S a structured secant estimate of the second-order term of the
