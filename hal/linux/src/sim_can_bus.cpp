@@ -1116,11 +1116,11 @@ void SimCanBus::wait_activity(std::uint32_t token, std::int64_t timeout_ns) {
   note_wait(monotonic_ns() - start);
 }
 
-bool SimCanBus::spin_worthwhile() const { return spin_ns_ > 0 && typical_wait_ns_ < spin_ns_; }
+bool SimCanBus::spin_worthwhile() const { return spin_ns_ > 0 && spin_hits_ >= 0.5; }
 
 void SimCanBus::note_wait(std::int64_t waited_ns) {
-  // exponential average over about 8 waits
-  typical_wait_ns_ += (waited_ns - typical_wait_ns_) / 8;
+  // exponential average over about 8 waits of "the wait was short enough to spin through"
+  spin_hits_ += ((waited_ns <= spin_ns_ ? 1.0 : 0.0) - spin_hits_) / 8.0;
 }
 
 std::int64_t SimCanBus::advance_to_next_delivery(std::int64_t limit_ns) {

@@ -131,7 +131,7 @@ struct SimCanBusOptions {
   std::uint32_t tx_queue_depth = 32;  ///< timing model: pending frames, 1..kSimMaxTxQueue
   /// Before it sleeps, a blocking receive() (and wait_activity()) polls for up to this long
   /// (0..10 ms): wakes up faster than the futex at the price of a busy CPU. 0 = sleep at once.
-  /// Adaptive: no polling while the recent waits were longer than this.
+  /// Adaptive: no polling while most recent waits were longer than this.
   std::int64_t receive_spin_ns = 0;
   /// A sender wakes this node's blocked receive() only once this many frames are deliverable
   /// in its ring (1..ring_slots/2; 1: at every frame). For a listener that only records, such as
@@ -236,9 +236,11 @@ class SimCanBus final : public hal::CanBus {
   SimCanBus() = default;
 
   void release();
-  /// Spinning pays only when the waits are short: it is skipped while the recent waits (an
-  /// average over about 8) took longer than receive_spin_ns, e.g. while the other side of a
-  /// lockstep cycle integrates a heavy plant or the machine is loaded.
+  /// Spinning pays only when the waits are short: it is skipped while fewer than half of the
+  /// recent waits (an average over about 8) ended within receive_spin_ns, e.g. while the other
+  /// side of a lockstep cycle does nothing but integrate a heavy plant, or the machine is loaded.
+  /// A firmware that waits once a cycle for a slow plant and then for several quick feedback
+  /// frames keeps spinning for the quick ones.
   [[nodiscard]] bool spin_worthwhile() const;
   void note_wait(std::int64_t waited_ns);
 
@@ -247,7 +249,7 @@ class SimCanBus final : public hal::CanBus {
   int owner_pid_ = 0;
   std::uint32_t node_ = 0;
   std::int64_t spin_ns_ = 0;
-  std::int64_t typical_wait_ns_ = 0;
+  double spin_hits_ = 1.0;
   char shm_path_[48] = {};
   char display_name_[48] = {};
 };
