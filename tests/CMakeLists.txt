@@ -3,6 +3,14 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# mc_unit_tests: every binary the tests labelled unit run (tools/test builds only this target in
+# the sanitizer tree, where only `ctest -L unit` runs). mc_add_gtest() adds the test binaries of
+# label unit; mc_add_unit_deps() what other unit tests execute (tools, firmware, plant processes).
+add_custom_target(mc_unit_tests)
+function(mc_add_unit_deps)
+  add_dependencies(mc_unit_tests ${ARGN})
+endfunction()
+
 # mc_add_gtest(NAME name SOURCES a.cpp ... LIBS lib ... LABELS unit protocol ... [TIMEOUT s])
 function(mc_add_gtest)
   cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
@@ -12,6 +20,9 @@ function(mc_add_gtest)
   add_executable(${T_NAME} ${T_SOURCES})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main mc_warnings)
   gtest_discover_tests(${T_NAME} PROPERTIES TIMEOUT ${T_TIMEOUT} DISCOVERY_TIMEOUT 60)
+  if("unit" IN_LIST T_LABELS)
+    mc_add_unit_deps(${T_NAME})
+  endif()
   # Labels are set after discovery by an extra CTest include file: passed through
   # gtest_discover_tests(PROPERTIES LABELS a;b) a list is flattened into separate words, which
   # keeps only the first label and shifts the properties after it.

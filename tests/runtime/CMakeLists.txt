@@ -21,3 +21,4 @@ add_test(NAME runtime.firmware_cli
           ${CMAKE_CURRENT_BINARY_DIR}/firmware_cli)
 set_tests_properties(runtime.firmware_cli PROPERTIES LABELS "unit;runtime" TIMEOUT 60
                      FAIL_REGULAR_EXPRESSION "FAILED")
+mc_add_unit_deps(arm2-firmware)

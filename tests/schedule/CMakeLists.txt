@@ -54,4 +54,5 @@ if(TARGET bus-schedule)
             -DEXPECT_RC=1 "-DEXPECT=\"schedulable\": false" -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli.cmake)
   set_tests_properties(schedule.cli.hexapod_classic schedule.cli.arm2_classic schedule.cli.json
     PROPERTIES LABELS "unit;protocol;schedule")
+  mc_add_unit_deps(bus-schedule)
 endif()
