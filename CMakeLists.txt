@@ -11,6 +11,7 @@ option(MC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" 
 option(MC_BUILD_TESTS "Build the test suites (host only)" ON)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(McCcache)
 include(McWarnings)
 include(McSanitizers)
 
