@@ -4,10 +4,12 @@
 #  - socketcan_vcan_vm (label vcan): the same tests, statically linked, inside Debian's kernel
 #    under qemu (tools/vcan-vm), where skipping is a failure. It skips (exit 77) only where qemu or
 #    the kernel package cannot be installed.
-set(SOCKETCAN_TEST_SOURCES socketcan_pure_test.cpp socketcan_vcan_test.cpp)
+# The sources compile once (an object library) into both binaries.
+add_library(socketcan_test_objects OBJECT socketcan_pure_test.cpp socketcan_vcan_test.cpp)
+target_link_libraries(socketcan_test_objects PRIVATE hal_linux GTest::gtest mc_warnings)
 
 mc_add_gtest(NAME test_socketcan
-  SOURCES ${SOCKETCAN_TEST_SOURCES}
+  SOURCES $<TARGET_OBJECTS:socketcan_test_objects>
   LIBS hal_linux
   LABELS unit bus socketcan)
 
@@ -31,7 +33,7 @@ if(NOT MC_SANITIZE)
   check_cxx_source_compiles("int main() { return 0; }" MC_CAN_LINK_STATIC)
   unset(CMAKE_REQUIRED_LINK_OPTIONS)
   if(MC_CAN_LINK_STATIC)
-    add_executable(test_socketcan_static ${SOCKETCAN_TEST_SOURCES})
+    add_executable(test_socketcan_static $<TARGET_OBJECTS:socketcan_test_objects>)
     target_link_libraries(test_socketcan_static PRIVATE hal_linux GTest::gtest GTest::gtest_main
                                                         mc_warnings)
     target_link_options(test_socketcan_static PRIVATE -static)
