@@ -46,6 +46,7 @@ foreach(c IN LISTS _hex_cases)
   add_test(NAME hil_hexapod.${_name}
     COMMAND ${_hex_test} --bin ${PROJECT_BINARY_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/${_name}
             ${_extra} ${_case})
-  set_tests_properties(hil_hexapod.${_name} PROPERTIES LABELS "hil;hexapod" TIMEOUT 240
+  # COST: 8 to 12 s each (measured): started early by ctest -j
+  set_tests_properties(hil_hexapod.${_name} PROPERTIES LABELS "hil;hexapod" TIMEOUT 240 COST 12
                        REQUIRED_FILES "${_hex_bins}")
 endforeach()

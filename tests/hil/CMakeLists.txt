@@ -32,3 +32,5 @@ endforeach()
 # Wall-clock runs measure wake-up jitter and depend on the feedback deadline: keep the machine
 # otherwise quiet for them.
 set_tests_properties(hil.realtime_run hil.kill_plant PROPERTIES RUN_SERIAL TRUE)
+# The longest of these (17 s measured): ctest -j starts it early.
+set_tests_properties(hil.lockstep_determinism PROPERTIES COST 17)

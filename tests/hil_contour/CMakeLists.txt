@@ -23,7 +23,10 @@ foreach(c IN LISTS _cases)
   add_test(NAME hil_contour.${_name}
     COMMAND ${_test} --bin ${PROJECT_BINARY_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/${_name}
             ${_name})
-  set_tests_properties(hil_contour.${_name} PROPERTIES LABELS "hil;contour" TIMEOUT ${_timeout})
+  # COST (ctest -j starts the longest first): the timeout's tenth, about the measured seconds
+  math(EXPR _cost "${_timeout} / 10")
+  set_tests_properties(hil_contour.${_name} PROPERTIES LABELS "hil;contour" TIMEOUT ${_timeout}
+                       COST ${_cost})
   if(NOT _name STREQUAL "ellipse_distance")
     set_tests_properties(hil_contour.${_name} PROPERTIES REQUIRED_FILES "${_bins}")
   endif()

@@ -13,7 +13,8 @@ if(CMAKE_BUILD_TYPE STREQUAL "Release")
     add_test(NAME hil.impedance.${task}
       COMMAND ${_imp_test} --bin ${PROJECT_BINARY_DIR}
               --work ${CMAKE_CURRENT_BINARY_DIR}/${task} ${task})
-    set_tests_properties(hil.impedance.${task} PROPERTIES LABELS "hil;impedance" TIMEOUT 240
+    # COST: about 10 s each (measured): started early by ctest -j
+    set_tests_properties(hil.impedance.${task} PROPERTIES LABELS "hil;impedance" TIMEOUT 240 COST 10
                          REQUIRED_FILES "${_imp_bins}")
   endforeach()
 endif()

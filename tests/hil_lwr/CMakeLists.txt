@@ -13,7 +13,8 @@ if(NOT MC_SANITIZE)
     add_test(NAME hil_lwr.${_case}
       COMMAND ${_lwr_test} --bin ${PROJECT_BINARY_DIR}
               --work ${CMAKE_CURRENT_BINARY_DIR}/${_case} ${_case})
-    set_tests_properties(hil_lwr.${_case} PROPERTIES LABELS "hil;phri" TIMEOUT 400
+    # COST: 17 to 22 s each (measured, 2-core machine): started early by ctest -j
+    set_tests_properties(hil_lwr.${_case} PROPERTIES LABELS "hil;phri" TIMEOUT 400 COST 20
                          REQUIRED_FILES "${_lwr_bins}")
   endforeach()
 endif()

@@ -123,7 +123,9 @@ add_test(NAME hil_vcan_vm
           --canlog-static $<TARGET_FILE:canlog-static>
           --vm-cache ${PROJECT_BINARY_DIR}/vcan-vm-cache
           ${_args})
+# COST: about 45 s, the longest test of the release pass; ctest -j starts it first.
 set_tests_properties(hil_vcan_vm PROPERTIES
+  COST 45
   LABELS vcan
   SKIP_RETURN_CODE 77
   TIMEOUT 600
