@@ -250,8 +250,11 @@ ProblemSet& problem_set() {
   return ps;
 }
 
-void lm_alone(benchmark::State& state, const tp::Task& task, const tp::DeviationMetric& metric,
-              double alpha, const std::vector<Problem>& ps, const tp::NearestPoseSettings& set) {
+/// One search (`search`: nearest_pose_lm or nearest_pose_1d) per iteration over the problems.
+template <typename Search>
+void search_alone(benchmark::State& state, Search search, const tp::Task& task,
+                  const tp::DeviationMetric& metric, double alpha, const std::vector<Problem>& ps,
+                  const tp::NearestPoseSettings& set) {
   const tp::TaskParams window = tp::uniform_window(task, alpha);
   tp::TaskPoint scratch;
   std::size_t k = 0;
@@ -259,13 +262,18 @@ void lm_alone(benchmark::State& state, const tp::Task& task, const tp::Deviation
   long calls = 0;
   for (auto _ : state) {
     const tp::NearestPoseResult r =
-        tp::nearest_pose_lm(task, metric, ps[k].x, ps[k].sigma_c, window, set, scratch);
+        search(task, metric, ps[k].x, ps[k].sigma_c, window, set, scratch);
     benchmark::DoNotOptimize(r.psi);
     iterations += r.iterations;
     ++calls;
     if (++k == ps.size()) k = 0;
   }
   state.counters["iter_mean"] = static_cast<double>(iterations) / static_cast<double>(calls);
+}
+
+void lm_alone(benchmark::State& state, const tp::Task& task, const tp::DeviationMetric& metric,
+              double alpha, const std::vector<Problem>& ps, const tp::NearestPoseSettings& set) {
+  search_alone(state, tp::nearest_pose_lm<double>, task, metric, alpha, ps, set);
 }
 
 void BM_NearestLm_Cutting(benchmark::State& state) {
@@ -315,20 +323,7 @@ BENCHMARK(BM_TaskEvaluate_Cutting);
 /// The one-parameter search alone (nearest_pose_1d), as nearest_pose runs it on these tasks.
 void one_d_alone(benchmark::State& state, const tp::Task& task, const tp::DeviationMetric& metric,
                  double alpha, const std::vector<Problem>& ps) {
-  const tp::TaskParams window = tp::uniform_window(task, alpha);
-  tp::TaskPoint scratch;
-  std::size_t k = 0;
-  long iterations = 0;
-  long calls = 0;
-  for (auto _ : state) {
-    const tp::NearestPoseResult r =
-        tp::nearest_pose_1d(task, metric, ps[k].x, ps[k].sigma_c, window, {}, scratch);
-    benchmark::DoNotOptimize(r.psi);
-    iterations += r.iterations;
-    ++calls;
-    if (++k == ps.size()) k = 0;
-  }
-  state.counters["iter_mean"] = static_cast<double>(iterations) / static_cast<double>(calls);
+  search_alone(state, tp::nearest_pose_1d<double>, task, metric, alpha, ps, {});
 }
 
 void BM_Nearest1d_Cutting(benchmark::State& state) {
